@@ -1,7 +1,7 @@
 """vif-mujoco: a diesel engine with the variable-inertia flywheel of Mahto & Mahato, in MuJoCo."""
 
 from .backends import simulate
-from .params import Params, ParamError, load_toml
+from .params import ParamError, Params, load_toml
 from .results import Result, SimulationError
 
 __all__ = ["Params", "ParamError", "Result", "SimulationError", "load_toml", "simulate"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from importlib import resources
 
-from .params import Params, ParamError, from_dict, load_toml, to_dict, with_overrides
+from .params import ParamError, Params, from_dict, load_toml, to_dict, with_overrides
 
 
 def engine_presets() -> list[str]:

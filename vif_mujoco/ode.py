@@ -30,6 +30,9 @@ from .params import Params
 from .results import Recorder, Result, fail_unstable
 from .springs import natural_length, r_eq
 
+STATE_NAMES = ("theta_rad", "omega_rad_s", "r1_m", "v1_m_s", "r2_m", "v2_m_s", "x_tvs_m",
+               "xdot_tvs_m_s")
+
 
 class Plant:
     """Constants of the right-hand side, precomputed once from ``Params`` (SI units)."""
@@ -130,9 +133,7 @@ def simulate_ode(p: Params, flywheel: str = "vif", y0: np.ndarray | None = None)
         sol = solve_ivp(plant.rhs, (t, t + Ts), y, method=s.ode_method, rtol=s.rtol,
                         atol=s.atol, args=(T_de, u, T_load_k[k]))
         y = sol.y[:, -1]
-        if not sol.success or not np.isfinite(y).all():
-            bad = int(np.argmax(~np.isfinite(y)))
-            fail_unstable("ode", t + Ts, ["theta", "omega", "r1", "v1", "r2", "v2", "x_tvs",
-                                          "xdot_tvs"][bad], float(y[bad]) if
-                          not np.isfinite(y[bad]) else math.nan)
+        if not (sol.success and np.isfinite(y).all()):
+            fail_unstable("ode", float(sol.t[-1]), dict(zip(STATE_NAMES, y.tolist(), strict=True)),
+                          sol.message)
     return rec.result(p, flywheel, "ode", time.perf_counter() - start)

@@ -150,10 +150,17 @@ def check_finite(t, states, backend: str) -> None:
         )
 
 
-def fail_unstable(backend: str, t: float, what: str, value: float) -> None:
-    """Raise :class:`SimulationError` for a non-finite ``value`` of ``what`` at time ``t``."""
-    if not math.isfinite(value):
-        raise SimulationError(
-            f"{backend} simulation went unstable: {what} = {value} at t = {t:.6g} s; "
-            "nothing was written"
-        )
+def fail_unstable(backend: str, t: float, state: dict[str, float], reason: str = "") -> None:
+    """Raise :class:`SimulationError` naming the first non-finite state at time ``t`` [s].
+
+    Args:
+        backend: name for the message.
+        t: simulated time at which the failure was seen [s].
+        state: state variable name -> value at ``t``.
+        reason: the integrator's own message, if it stopped for another reason.
+    """
+    bad = [f"{k} = {v}" for k, v in state.items() if not math.isfinite(v)]
+    what = ", ".join(bad[:3]) if bad else reason or "integration failed"
+    raise SimulationError(
+        f"{backend} simulation went unstable at t = {t:.6g} s: {what}; nothing was written"
+    )
