@@ -123,17 +123,19 @@ def simulate_ode(p: Params, flywheel: str = "vif", y0: np.ndarray | None = None)
     gov.reset(y[1])
     rec = Recorder(n // every + 1)
     s = p.sim
-    for k in range(n + 1):
-        t = k * Ts
-        T_de, u = gov.step(y[1], y[6])
-        if k % every == 0:
-            rec.record(t, y[1], y[2], y[4], y[6], T_de, T_load_k[k])
-        if k == n:
-            break
-        sol = solve_ivp(plant.rhs, (t, t + Ts), y, method=s.ode_method, rtol=s.rtol,
-                        atol=s.atol, args=(T_de, u, T_load_k[k]))
-        y = sol.y[:, -1]
-        if not (sol.success and np.isfinite(y).all()):
-            fail_unstable("ode", float(sol.t[-1]), dict(zip(STATE_NAMES, y.tolist(), strict=True)),
-                          sol.message)
+    # A run-away is reported by fail_unstable below, not by numpy's overflow warnings.
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(n + 1):
+            t = k * Ts
+            T_de, u = gov.step(y[1], y[6])
+            if k % every == 0:
+                rec.record(t, y[1], y[2], y[4], y[6], T_de, T_load_k[k])
+            if k == n:
+                break
+            sol = solve_ivp(plant.rhs, (t, t + Ts), y, method=s.ode_method, rtol=s.rtol,
+                            atol=s.atol, args=(T_de, u, T_load_k[k]))
+            y = sol.y[:, -1]
+            if not (sol.success and np.isfinite(y).all()):
+                state = dict(zip(STATE_NAMES, y.tolist(), strict=True))
+                fail_unstable("ode", float(sol.t[-1]), state, sol.message)
     return rec.result(p, flywheel, "ode", time.perf_counter() - start)
