@@ -80,11 +80,34 @@ def test_speed_that_never_leaves_the_band_recovers_at_once():
 
 def test_a_drifting_speed_has_not_recovered_and_meets_no_class():
     t = np.round(np.arange(0.0, 6.0 + DT / 2, DT), 9)
-    w = np.where(t < 3.0, W_REF, W_REF - 1.0 * (t - 3.0))  # falls 1 rad/s every second
+    w = np.where(t < 3.0, W_REF, W_REF - 2.0 * (t - 3.0))  # falls 2 rad/s every second
     (s,) = metrics.step_metrics(make_result(t, w, ((0, 3), (0, 280))))
-    assert s.drift_rad_s2 == pytest.approx(-1.0, rel=1e-6)
+    assert s.drift_rad_s2 == pytest.approx(-2.0, rel=1e-6)
     assert math.isnan(s.recovery_s)
     assert s.iso_class == "none"
+
+
+def test_tail_of_an_exponential_recovery_counts_as_steady():
+    # Droop-governor response: w = 150 - 4*(1 - exp(-t/tau)), tau = 1.25 s, 3 s long.
+    tau, droop = 1.25, 4.0
+    t = np.round(np.arange(0.0, 6.0 + DT / 2, DT), 9)
+    w = np.where(t < 3.0, W_REF, W_REF - droop * (1 - np.exp(-(t - 3.0) / tau)))
+    (s,) = metrics.step_metrics(make_result(t, w, ((0, 3), (0, 280))), band_pct=2.0)
+    # Entry into +-1.5 rad/s around the final-second mean, solved in closed form.
+    tw = np.linspace(2.0, 3.0, 1001)
+    w_ss = np.mean(W_REF - droop * (1 - np.exp(-tw / tau)))
+    t_entry = -tau * math.log((W_REF - 1.5 - w_ss) / -droop + 1)
+    assert s.recovery_s == pytest.approx(t_entry, abs=TIME_TOL)
+    # Still falling: the last sample lies below the final-second mean by this much.
+    w_end = W_REF - droop * (1 - math.exp(-3.0 / tau))
+    assert s.overshoot_rad_s == pytest.approx(w_ss - w_end, abs=1e-6)
+    assert s.iso_class == "G3"
+
+
+def test_overshoot_beyond_the_new_steady_speed():
+    t, w = dip_trace(6.0, 146.0)  # dips to 144, settles at 146: 2 rad/s beyond steady
+    (s,) = metrics.step_metrics(make_result(t, w, ((0, 3), (0, 280))))
+    assert s.overshoot_rad_s == pytest.approx(2.0, abs=SPEED_TOL)
 
 
 def test_speed_moving_against_the_step_gives_zero_deviation():

@@ -10,8 +10,10 @@ and 15 s). For each step the metrics look at the phase that the step opens:
   load increase, a rise on a load decrease), in rad/s and in percent of rated speed;
 - the recovery time: from the step until the speed enters, and stays in until the end of the
   phase, the band ``+-band_pct/2`` percent of rated around the post-step steady speed. If the
-  speed is still drifting so fast that it would leave that band within ``horizon_s`` (or ends
-  outside it), the step has not recovered (``nan``);
+  speed still moves by more than a fifth of the band's width over the final window (it is
+  drifting, not steady), or ends outside the band, the step has not recovered (``nan``);
+- the overshoot: how far the speed goes beyond the post-step steady speed in the step's
+  direction (the transient part of the deviation, without the governor's steady droop);
 - the integral of the squared speed error ``omega_ref - omega`` over the phase;
 - the throttle-spindle travel (total variation of ``x_tvs``) over the phase;
 - the kinetic energy the sliders give to the shaft, ``-int omega^2 dJ_vif`` (positive: given,
@@ -42,6 +44,11 @@ from .results import Result
 WINDOW_S = 1.0
 # A load change smaller than this is not a step [N m] (profiles repeat a torque to mark time).
 MIN_STEP_NM = 1e-9
+# "Steady" means the speed moves by at most this fraction of the band's full width over the
+# final window (our definition: ISO assumes a test long enough to see the steady state, and
+# Fig. 9's phases are 3 s). A fifth keeps the steady-speed estimate well inside the band it
+# defines, accepts the tail of an exponential recovery, and rejects a speed that runs away.
+DRIFT_FRAC = 0.2
 
 
 @dataclass(frozen=True)
@@ -90,6 +97,8 @@ class StepMetrics:
             (negative: a dip) [rad/s]; 0 if the speed never moves that way.
         dev_pct: ``dev_rad_s`` in percent of rated speed [%].
         dev_abs_max_rad_s: largest absolute deviation from the pre-step speed [rad/s].
+        overshoot_rad_s: largest excursion beyond the post-step steady speed in the step's
+            direction, >= 0 [rad/s].
         t_extreme_s: time of the largest deviation, from the step [s].
         ss_change_pct: steady-state speed change ``omega_ss - omega_pre`` [% of rated].
         recovery_s: recovery time into the band [s]; ``nan`` if not recovered in the phase.
@@ -114,6 +123,7 @@ class StepMetrics:
     dev_rad_s: float
     dev_pct: float
     dev_abs_max_rad_s: float
+    overshoot_rad_s: float
     t_extreme_s: float
     ss_change_pct: float
     recovery_s: float
@@ -155,7 +165,7 @@ def steady_speed(t: np.ndarray, omega: np.ndarray, t_end: float,
 
 
 def recovery_time(t: np.ndarray, omega: np.ndarray, t_step: float, omega_ss: float,
-                  drift: float, half_band: float, horizon_s: float) -> float:
+                  drift: float, half_band: float, window_s: float = WINDOW_S) -> float:
     """Time from ``t_step`` until ``omega`` enters and stays within ``omega_ss +- half_band``.
 
     Args:
@@ -165,15 +175,16 @@ def recovery_time(t: np.ndarray, omega: np.ndarray, t_step: float, omega_ss: flo
         omega_ss: post-step steady speed [rad/s].
         drift: its drift [rad/s^2].
         half_band: half-width of the band [rad/s].
-        horizon_s: the speed must not drift out of the band within this time [s].
+        window_s: length of the window ``drift`` was measured over [s].
 
     Returns:
         Recovery time [s], 0 if the speed never left the band; ``nan`` if the speed does not
-        end in the band or drifts out of it within ``horizon_s``.
+        end in the band or is not steady (moves by more than ``DRIFT_FRAC`` of the band's
+        width over the window).
     """
     if not (math.isfinite(omega_ss) and math.isfinite(drift)):
         return math.nan
-    if abs(drift) * horizon_s > half_band:
+    if abs(drift) * window_s > DRIFT_FRAC * 2.0 * half_band:
         return math.nan
     outside = np.abs(omega - omega_ss) > half_band
     if not outside.any():
@@ -220,8 +231,8 @@ def classify(kind: str, dev_pct: float, recovery_by_class: dict[str, float]) -> 
     return "none"
 
 
-def step_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW_S,
-                 horizon_s: float = 5.0) -> list[StepMetrics]:
+def step_metrics(result: Result, band_pct: float = 2.0,
+                 window_s: float = WINDOW_S) -> list[StepMetrics]:
     """Metrics of every load step of a run.
 
     Args:
@@ -229,8 +240,6 @@ def step_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW
         band_pct: full width of the recovery band [% of rated speed]; default ISO 8528-5's
             alpha_f for G2 (2 %), i.e. +-1 % of rated.
         window_s: length of the steady-state windows at the ends of phases [s].
-        horizon_s: a speed drifting out of the band within this time has not recovered [s];
-            default G2's recovery time.
 
     Returns:
         One :class:`StepMetrics` per load change, in time order.
@@ -248,15 +257,17 @@ def step_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW
             continue
         kind = "increase" if dT > 0 else "decrease"
         w_pre, _ = steady_speed(t, w, t0, min(window_s, t0 - t_prev0))
-        w_ss, drift = steady_speed(t, w, t1, min(window_s, t1 - t0))
+        win = min(window_s, t1 - t0)
+        w_ss, drift = steady_speed(t, w, t1, win)
         m = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
         tp, wp = t[m], w[m]
         dev = wp - w_pre
         k = int(np.argmin(dev)) if kind == "increase" else int(np.argmax(dev))
         dev_dir = float(min(dev[k], 0.0) if kind == "increase" else max(dev[k], 0.0))
         dev_abs = float(np.max(np.abs(dev)))
-        rec = {c.name: recovery_time(tp, wp, t0, w_ss, drift, 0.005 * c.band_pct * w_ref,
-                                     c.recovery_s) for c in ISO_CLASSES}
+        rec = {c.name: recovery_time(tp, wp, t0, w_ss, drift, 0.005 * c.band_pct * w_ref, win)
+               for c in ISO_CLASSES}
+        beyond = (w_ss - wp) if kind == "increase" else (wp - w_ss)
         err2 = (w_ref - wp) ** 2
         ise = float(np.sum(0.5 * (err2[1:] + err2[:-1]) * np.diff(tp)))
         e_sl = slider_energy(tp, wp, result.J_vif_kgm2[m])
@@ -266,9 +277,9 @@ def step_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW
             index=len(out) + 1, t_step_s=t0, t_end_s=t1, T_before_Nm=T_before,
             T_after_Nm=T_after, kind=kind, omega_pre_rad_s=w_pre, omega_ss_rad_s=w_ss,
             drift_rad_s2=drift, dev_rad_s=dev_dir, dev_pct=dev_pct, dev_abs_max_rad_s=dev_abs,
+            overshoot_rad_s=float(max(np.max(beyond), 0.0)),
             t_extreme_s=float(tp[k] - t0), ss_change_pct=100.0 * (w_ss - w_pre) / w_ref,
-            recovery_s=recovery_time(tp, wp, t0, w_ss, drift, 0.005 * band_pct * w_ref,
-                                     horizon_s),
+            recovery_s=recovery_time(tp, wp, t0, w_ss, drift, 0.005 * band_pct * w_ref, win),
             band_pct=band_pct, ise_rad2_s=ise,
             throttle_travel_m=float(np.sum(np.abs(np.diff(result.x_tvs_m[m])))),
             slider_energy_J=float(e_sl[-1]), slider_energy_peak_J=float(e_sl[j_peak]),
@@ -284,8 +295,8 @@ def worst_class(classes: list[str]) -> str:
     return min(classes, key=lambda c: ISO_RANK[c])
 
 
-def run_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW_S,
-                horizon_s: float = 5.0) -> dict[str, float | str]:
+def run_metrics(result: Result, band_pct: float = 2.0,
+                window_s: float = WINDOW_S) -> dict[str, float | str]:
     """Flat dict of a run's metrics, for one row of a sweep table.
 
     Keys: ``step{i}_{field}`` for every step and numeric :class:`StepMetrics` field (and
@@ -296,7 +307,7 @@ def run_metrics(result: Result, band_pct: float = 2.0, window_s: float = WINDOW_
     phase ends), ``J_vif_min_kgm2``, ``J_vif_max_kgm2``, ``r1_min_m``, ``r1_max_m``,
     ``F_spring_max_N``, ``omega_min_rad_s``, ``omega_max_rad_s``, ``ise_rad2_s`` (whole run).
     """
-    steps = step_metrics(result, band_pct, window_s, horizon_s)
+    steps = step_metrics(result, band_pct, window_s)
     row: dict[str, float | str] = {}
     skip = ("index", "kind", "band_pct")
     for s in steps:
