@@ -1,0 +1,175 @@
+"""The MuJoCo backend: the compiled model stepped headless, driven by the shared governor.
+
+The loop is the analytic reference's (:func:`vif_mujoco.ode.simulate_ode`), sample for sample:
+at each governor sample ``k`` (time ``k*Ts``) the governor reads the shaft speed and the
+throttle position, the sample is recorded every ``record_period``, and the engine torque, the
+actuator command and the load torque are held in ``data.ctrl`` while MuJoCo integrates
+``Ts = substeps * timestep`` with RK4. Only the multibody model computes the dynamics: inertia
+from the bodies, springs from the tendons, stops from the joint limits.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from . import loads
+from .governor import Governor
+from .model import build_model, joint_ids
+from .ode import initial_state
+from .params import Params
+from .results import Recorder, Result, SimulationError
+
+
+class MujocoSim:
+    """One scenario on the MuJoCo model, advanced in governor samples.
+
+    Attributes:
+        params: the parameters.
+        flywheel: ``"vif"`` or ``"fif"``.
+        model: the compiled ``mujoco.MjModel``.
+        data: its ``mujoco.MjData`` (the live state, e.g. for rendering).
+        governor: the shared :class:`~vif_mujoco.governor.Governor`.
+        recorder: the :class:`~vif_mujoco.results.Recorder` of the run.
+        substeps: MuJoCo steps per governor sample.
+        n_samples: total governor samples, ``duration/Ts + 1`` (the last one only records).
+        k: governor samples done.
+    """
+
+    def __init__(self, params: Params | None = None, flywheel: str = "vif"):
+        start = time.perf_counter()
+        p = params or Params()
+        self.params, self.flywheel = p, flywheel
+        self.model = build_model(p, flywheel)
+        self.data = mujoco.MjData(self.model)
+        self.governor = Governor(p)
+        self.Ts = p.sample_period
+        self.substeps = round(self.Ts / p.sim.timestep)
+        n = round(p.sim.duration / self.Ts)
+        self.n_samples = n + 1
+        self.every = round(p.sim.record_period / self.Ts)
+        self.recorder = Recorder(n // self.every + 1)
+        self._T_load = loads.torque_at(p.load, np.arange(n + 1) * self.Ts).tolist()
+        self.k = 0
+
+        ids = joint_ids(self.model)
+        self._iw = ids["shaft"][1]
+        self._ix = ids["throttle"][0]
+        y0 = initial_state(p, flywheel)
+        d = self.data
+        d.qpos[ids["shaft"][0]] = y0[0]
+        d.qvel[self._iw] = y0[1]
+        d.qpos[self._ix] = y0[6]
+        d.qvel[ids["throttle"][1]] = y0[7]
+        if flywheel == "vif":
+            self._ir1, self._ir2 = ids["slider_1"][0], ids["slider_2"][0]
+            for name, r, v in (("slider_1", y0[2], y0[3]), ("slider_2", y0[4], y0[5])):
+                d.qpos[ids[name][0]] = r
+                d.qvel[ids[name][1]] = v
+            self._r_fixed = None
+        else:
+            self._r_fixed = p.flywheel.r_max
+        self.governor.reset(y0[1])
+        act = self.model.actuator
+        self._u_de = act("engine_torque").id
+        self._u_load = act("load_torque").id
+        self._u_tvs = act("throttle_actuator").id
+        mujoco.mj_forward(self.model, d)
+        self._wall = time.perf_counter() - start
+
+    @property
+    def t(self) -> float:
+        """Current simulated time [s]."""
+        return self.data.time
+
+    @property
+    def done(self) -> bool:
+        """True once every sample has run."""
+        return self.k >= self.n_samples
+
+    def advance(self, n_samples: int) -> None:
+        """Run up to ``n_samples`` governor samples (fewer at the end of the scenario).
+
+        Each sample: governor step on the current speed and throttle position, record (every
+        ``record_period``), hold the controls and take ``substeps`` MuJoCo steps; the last
+        sample of the scenario only records.
+
+        Raises:
+            SimulationError: if the shaft speed or throttle position becomes non-finite (the
+                message gives the time and the state variable).
+        """
+        start = time.perf_counter()
+        k0 = self.k
+        k1 = min(k0 + max(int(n_samples), 0), self.n_samples)
+        m, d = self.model, self.data
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+        iw, ix = self._iw, self._ix
+        u_de, u_load, u_tvs = self._u_de, self._u_load, self._u_tvs
+        step, nstep = mujoco.mj_step, self.substeps
+        gov_step = self.governor.step
+        record = self.recorder.record
+        T_load = self._T_load
+        every, Ts, last = self.every, self.Ts, self.n_samples - 1
+        isfinite = math.isfinite
+        fixed = self._r_fixed
+        ir1 = ir2 = 0
+        if fixed is None:
+            ir1, ir2 = self._ir1, self._ir2
+        try:
+            for k in range(k0, k1):
+                omega = qvel.item(iw)
+                x = qpos.item(ix)
+                if not (isfinite(omega) and isfinite(x)):
+                    self._fail(k, omega, x)
+                T_de, u = gov_step(omega, x)
+                if k % every == 0:
+                    if fixed is None:
+                        record(k * Ts, omega, qpos.item(ir1), qpos.item(ir2), x, T_de, T_load[k])
+                    else:
+                        record(k * Ts, omega, fixed, fixed, x, T_de, T_load[k])
+                if k == last:
+                    break
+                ctrl[u_de] = T_de
+                ctrl[u_load] = T_load[k]
+                ctrl[u_tvs] = u
+                step(m, d, nstep)
+            self.k = k1
+        finally:
+            self._wall += time.perf_counter() - start
+
+    def _fail(self, k: int, omega: float, x: float) -> None:
+        what, value = ("omega_rad_s", omega) if not math.isfinite(omega) else ("x_tvs_m", x)
+        self.k = k
+        raise SimulationError(
+            f"mujoco simulation went unstable: {what} = {value} at t = {k * self.Ts:.6g} s "
+            f"(governor sample {k}); nothing was written"
+        )
+
+    def result(self) -> Result:
+        """The recorded samples so far as a :class:`~vif_mujoco.results.Result`."""
+        return self.recorder.result(self.params, self.flywheel, "mujoco", self._wall)
+
+    def run(self) -> Result:
+        """Advance to the end of the scenario and return the result."""
+        self.advance(self.n_samples - self.k)
+        return self.result()
+
+
+def simulate_mujoco(params: Params | None = None, flywheel: str = "vif") -> Result:
+    """Run one scenario on the MuJoCo model with the shared governor.
+
+    Args:
+        params: parameters (default: the paper preset).
+        flywheel: ``"vif"`` or ``"fif"``.
+
+    Returns:
+        The recorded :class:`~vif_mujoco.results.Result` (samples every ``sim.record_period``,
+        the same columns as the analytic backend).
+
+    Raises:
+        SimulationError: if the state becomes non-finite.
+    """
+    return MujocoSim(params, flywheel).run()
