@@ -1,0 +1,179 @@
+"""Many MuJoCo simulations stepped together: ``mujoco.batch.Batch`` plus a vectorised governor.
+
+The loop is :class:`vif_mujoco.sim.MujocoSim`'s, sample for sample, over ``n`` designs at once:
+each simulation runs on its own compiled model (``Batch.set_models``, one
+:func:`vif_mujoco.model.build_model` per design), the governor is one
+:meth:`~vif_mujoco.governor.Governor.stack` over all of them (numpy arrays of shape ``(n,)``),
+and each governor sample is one ``Batch.step(nstep=substeps)`` call. MuJoCo's batch is
+bit-identical to one ``MjData`` per simulation, and numpy's element-wise arithmetic is the
+governor's scalar arithmetic, so every run equals its :func:`~vif_mujoco.sim.simulate_mujoco`
+run and does not depend on which other runs share its batch.
+
+A simulation that fails (non-finite state, an error raised by MuJoCo, or a MuJoCo warning that
+its state went bad and was reset) is taken out of the batch and reported as a
+:class:`~vif_mujoco.results.SimulationError` in its place; the others run on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+from . import loads
+from .governor import Governor
+from .model import build_model, joint_ids
+from .ode import initial_state
+from .params import Params
+from .results import Recorder, Result, SimulationError
+
+#: MuJoCo warnings that mean a simulation went bad: a state MuJoCo then resets, or a control
+#: so large that MuJoCo zeroes it (a governor that diverged).
+BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                      mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+def _timing(p: Params) -> tuple[float, int, int, int, int]:
+    """``(Ts, substeps, n, every, n_delay)`` of a run: what runs batched together must share."""
+    Ts = p.sample_period
+    return (Ts, round(Ts / p.sim.timestep), round(p.sim.duration / Ts),
+            round(p.sim.record_period / Ts), round(p.governor.delay / Ts))
+
+
+def simulate_batch(params: Sequence[Params], flywheel: str = "vif",
+                   nthread: int = 1) -> list[Result | Exception]:
+    """Run one scenario per parameter set on the MuJoCo model, all stepped in one batch.
+
+    Runs whose timing (sample period, timestep, duration, record period, delay) differs are
+    split into separate batches.
+
+    Args:
+        params: one parameter set per run.
+        flywheel: ``"vif"`` or ``"fif"`` for all of them (one model layout per batch).
+        nthread: threads of the MuJoCo batch.
+
+    Returns:
+        Per run, in order, its :class:`Result` or the exception that stopped it
+        (:class:`~vif_mujoco.params.ParamError` if its model cannot be built,
+        :class:`SimulationError` if it went unstable).
+    """
+    out: list[Result | Exception | None] = [None] * len(params)
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(params):
+        groups.setdefault(_timing(p), []).append(i)
+    for idx in groups.values():
+        for i, res in zip(idx, _run_group([params[i] for i in idx], flywheel, nthread),
+                          strict=True):
+            out[i] = res
+    return out  # type: ignore[return-value]
+
+
+def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result | Exception]:
+    start = time.perf_counter()
+    out: list[Result | Exception | None] = [None] * len(params)
+    models, live = [], []
+    for i, p in enumerate(params):
+        try:
+            models.append(build_model(p, flywheel))
+            live.append(i)
+        except Exception as exc:  # noqa: BLE001 - reported in the run's place
+            out[i] = exc
+    if not live:
+        return out  # type: ignore[return-value]
+    ps = [params[i] for i in live]
+    n = len(ps)
+    Ts, substeps, n_steps, every, _ = _timing(ps[0])
+    n_samples = n_steps + 1
+    n_rec = n_steps // every + 1
+    gov = Governor.stack(ps)
+    # Load torque per sample and run, exactly as sim.py computes it.
+    T_load = np.stack([loads.torque_at(p.load, np.arange(n_samples) * Ts) for p in ps], axis=1)
+
+    m0 = models[0]
+    ids = joint_ids(m0)
+    iw, ix = ids["shaft"][1], ids["throttle"][0]
+    b = mjbatch.Batch(m0, n, nthread)
+    b.set_models(models)
+    b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    y0 = np.stack([initial_state(p, flywheel) for p in ps])
+    qpos[:, ids["shaft"][0]] = y0[:, 0]
+    qvel[:, iw] = y0[:, 1]
+    qpos[:, ix] = y0[:, 6]
+    qvel[:, ids["throttle"][1]] = y0[:, 7]
+    vif = flywheel == "vif"
+    if vif:
+        ir1, ir2 = ids["slider_1"][0], ids["slider_2"][0]
+        for name, (ri, vi) in (("slider_1", (2, 3)), ("slider_2", (4, 5))):
+            qpos[:, ids[name][0]] = y0[:, ri]
+            qvel[:, ids[name][1]] = y0[:, vi]
+    gov.reset(y0[:, 1])
+    b.forward()
+    act = m0.actuator
+    u_de, u_load, u_tvs = (act(a).id for a in ("engine_torque", "load_torque",
+                                               "throttle_actuator"))
+
+    rec = np.empty((n_rec, 7, n))
+    failed: dict[int, str] = {}
+    active = np.arange(n, dtype=np.int32)
+    step_ids = None  # None: all simulations (the fast path while none has failed)
+    bad_warn = [int(w) for w in BAD_STATE_WARNINGS]
+
+    def fail(j: int, msg: str) -> None:
+        nonlocal active, step_ids
+        failed[j] = msg
+        active = active[active != j]
+        step_ids = active
+
+    j_rec = 0
+    with np.errstate(invalid="ignore", over="ignore"):
+        for k in range(n_samples):
+            omega = qvel[:, iw].copy()
+            x = qpos[:, ix].copy()
+            if not (np.isfinite(omega[active]).all() and np.isfinite(x[active]).all()):
+                for j in active[~(np.isfinite(omega[active]) & np.isfinite(x[active]))]:
+                    what, val = (("omega_rad_s", omega[j]) if not math.isfinite(omega[j])
+                                 else ("x_tvs_m", x[j]))
+                    fail(int(j), f"mujoco simulation went unstable: {what} = {val} at t = "
+                                 f"{k * Ts:.6g} s (governor sample {k}); nothing was written")
+            T_de, u = gov.step(omega, x)
+            if k % every == 0:
+                r = rec[j_rec]
+                r[0], r[1], r[4], r[5], r[6] = k * Ts, omega, x, T_de, T_load[k]
+                if vif:
+                    r[2], r[3] = qpos[:, ir1], qpos[:, ir2]
+                else:
+                    r[2] = r[3] = [p.flywheel.r_max for p in ps]
+                j_rec += 1
+                warned = b.warning[:, bad_warn, 1].sum(axis=1) > 0
+                for j in active[warned[active]]:
+                    fail(int(j), "mujoco simulation went unstable: MuJoCo flagged a bad "
+                                 f"state or control before t = {k * Ts:.6g} s")
+            if k == n_samples - 1 or active.size == 0:
+                break
+            ctrl[:, u_de] = T_de
+            ctrl[:, u_load] = T_load[k]
+            ctrl[:, u_tvs] = u
+            try:
+                b.step(step_ids, nstep=substeps)
+            except mjbatch.SimulationError as exc:
+                for j in exc.ids:
+                    fail(int(j), f"mujoco simulation went unstable: MuJoCo raised "
+                                 f"{b.error(int(j))!r} before t = {(k + 1) * Ts:.6g} s")
+    wall = (time.perf_counter() - start) / n
+    for j, i in enumerate(live):
+        if j in failed:
+            out[i] = SimulationError(failed[j])
+            continue
+        recorder = Recorder(n_rec)
+        recorder.data[:] = rec[:, :, j]
+        recorder.i = n_rec
+        try:
+            out[i] = recorder.result(ps[j], flywheel, "mujoco", wall)
+        except SimulationError as exc:
+            out[i] = exc
+    return out  # type: ignore[return-value]
