@@ -139,3 +139,15 @@ def test_figures_command_rejects_an_unknown_figure(tmp_path, capsys):
         cli.main(["figures", "--out", str(tmp_path), "--only", "fig13"])
     assert exc.value.code == 2
     assert "fig13" in capsys.readouterr().err
+
+
+def test_figures_can_be_made_from_the_mujoco_backend(tmp_path, short_params):
+    assert cli.main(["figures", "--out", str(tmp_path), "--backend", "mujoco", "--only",
+                     "fig9,fig11", "--count", "2", *SHORT_SET]) == 0
+    assert (tmp_path / "fig9b_speed.png").exists()
+    assert (tmp_path / "fig11c_slider_displacement.png").exists()
+    vif = simulate(short_params, "vif", backend="mujoco")
+    fif = simulate(short_params, "fif", backend="mujoco")
+    ax = figures.fig9(vif, fif)["fig9b_speed"].axes[0]
+    assert len(ax.get_lines()) == 2
+    assert "mujoco" in figures.fig9(vif, fif)["fig9_all"].texts[-1].get_text()

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import multiprocessing
 import os
 import sys
 import time
@@ -213,7 +214,11 @@ def run_many(jobs: Sequence[tuple[Params, str]], backend: str, workers: int | No
             report(len(out))
         return out
     results: list[Result | None] = [None] * n
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+    # forkserver, not fork: the caller may hold threads (an EGL renderer's, a dask client's)
+    # that a forked child would inherit half-locked.
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = {pool.submit(_run_one, job): i for i, job in enumerate(full)}
         for done, fut in enumerate(concurrent.futures.as_completed(futures), 1):
             results[futures[fut]] = fut.result()
