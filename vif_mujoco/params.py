@@ -244,7 +244,11 @@ class Sim:
 
     Attributes:
         duration: simulated time [s] (Fig. 9: 18 s).
-        timestep: MuJoCo timestep [s] (RK4).
+        timestep: MuJoCo timestep [s] (RK4), also the default governor sample period. 1 ms:
+            the stiffest mode is the padded stop, sqrt(K_pad/m_s) = 1226 rad/s, so
+            omega*h = 1.2, well inside RK4's stability region, and the MuJoCo run stays within
+            1e-4 of the cross-check tolerances (tests/test_sim.py); 2 ms would be twice as
+            fast but puts the default pads at the edge of stability (0.1-0.26 mm slider error).
         record_period: interval between recorded samples [s]; a whole number of governor
             sample periods.
         gravity: gravity in the flywheel's plane (horizontal shaft) [m/s^2]; the paper has
@@ -258,7 +262,7 @@ class Sim:
     """
 
     duration: float = 18.0
-    timestep: float = 5e-4
+    timestep: float = 1e-3
     record_period: float = 0.01
     gravity: float = 0.0
     omega0: float = 0.0

@@ -10,7 +10,6 @@ from the bodies, springs from the tendons, stops from the joint limits.
 
 from __future__ import annotations
 
-import math
 import time
 
 import mujoco
@@ -21,7 +20,7 @@ from .governor import Governor
 from .model import build_model, joint_ids
 from .ode import initial_state
 from .params import Params
-from .results import Recorder, Result, SimulationError
+from .results import Recorder, Result, fail_unstable
 
 
 class MujocoSim:
@@ -98,8 +97,9 @@ class MujocoSim:
         sample of the scenario only records.
 
         Raises:
-            SimulationError: if the shaft speed or throttle position becomes non-finite (the
-                message gives the time and the state variable).
+            SimulationError: if MuJoCo reports a non-finite or huge (> 1e10) position,
+                velocity, acceleration or control; the message gives the time, the state and
+                MuJoCo's warning.
         """
         start = time.perf_counter()
         k0 = self.k
@@ -113,17 +113,19 @@ class MujocoSim:
         record = self.recorder.record
         T_load = self._T_load
         every, Ts, last = self.every, self.Ts, self.n_samples - 1
-        isfinite = math.isfinite
         fixed = self._r_fixed
         ir1 = ir2 = 0
         if fixed is None:
             ir1, ir2 = self._ir1, self._ir2
+        # MuJoCo's instability warnings (mj_checkPos/Vel/Acc, ctrl) become a SimulationError;
+        # captured here instead of printed and appended to MUJOCO_LOG.TXT in the cwd.
+        warned: list[str] = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(warned.append)
         try:
             for k in range(k0, k1):
                 omega = qvel.item(iw)
                 x = qpos.item(ix)
-                if not (isfinite(omega) and isfinite(x)):
-                    self._fail(k, omega, x)
                 T_de, u = gov_step(omega, x)
                 if k % every == 0:
                     if fixed is None:
@@ -136,17 +138,21 @@ class MujocoSim:
                 ctrl[u_load] = T_load[k]
                 ctrl[u_tvs] = u
                 step(m, d, nstep)
+                if warned:
+                    self.k = k + 1
+                    self._fail(warned[0])
             self.k = k1
         finally:
+            mujoco.set_mju_user_warning(previous)
             self._wall += time.perf_counter() - start
 
-    def _fail(self, k: int, omega: float, x: float) -> None:
-        what, value = ("omega_rad_s", omega) if not math.isfinite(omega) else ("x_tvs_m", x)
-        self.k = k
-        raise SimulationError(
-            f"mujoco simulation went unstable: {what} = {value} at t = {k * self.Ts:.6g} s "
-            f"(governor sample {k}); nothing was written"
-        )
+    def _fail(self, warning: str) -> None:
+        d = self.data
+        state = {"omega_rad_s": d.qvel.item(self._iw), "x_tvs_m": d.qpos.item(self._ix)}
+        if self._r_fixed is None:
+            state["r1_m"] = d.qpos.item(self._ir1)
+            state["r2_m"] = d.qpos.item(self._ir2)
+        fail_unstable("mujoco", d.time, state, f"MuJoCo: {warning}")
 
     def result(self) -> Result:
         """The recorded samples so far as a :class:`~vif_mujoco.results.Result`."""
