@@ -255,3 +255,12 @@ def test_unstable_run_stops_with_a_clear_error(tmp_path, monkeypatch):
         simulate_mujoco(p, "fif")
     assert not list(tmp_path.iterdir())
     assert mujoco.get_mju_user_warning() is None  # the warning hook is restored
+
+
+def test_mujoco_is_the_default_backend_of_simulate_and_the_cli():
+    import vif_mujoco
+    from vif_mujoco.cli import build_parser
+
+    assert vif_mujoco.simulate(SHORT).backend == "mujoco"
+    assert build_parser().parse_args(["simulate", "--out", "x"]).backend == "mujoco"
+    assert vif_mujoco.build_model(SHORT, "vif").nq == 4

@@ -12,5 +12,15 @@ from .backends import simulate
 from .params import ParamError, Params, load_toml
 from .results import Result, SimulationError
 
-__all__ = ["Params", "ParamError", "Result", "SimulationError", "load_toml", "simulate"]
+__all__ = ["Params", "ParamError", "Result", "SimulationError", "build_model", "load_toml",
+           "simulate"]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """``vif_mujoco.build_model`` (issue 3), imported on first use so the package loads fast."""
+    if name == "build_model":
+        from .model import build_model
+
+        return build_model
+    raise AttributeError(f"module 'vif_mujoco' has no attribute {name!r}")

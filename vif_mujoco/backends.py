@@ -7,7 +7,7 @@ from .results import Result
 
 FLYWHEELS = ("vif", "fif")
 BACKENDS = ("mujoco", "ode")
-DEFAULT_BACKEND = "ode"
+DEFAULT_BACKEND = "mujoco"
 
 
 def simulate(params: Params | None = None, flywheel: str = "vif",

@@ -246,9 +246,11 @@ class Sim:
         duration: simulated time [s] (Fig. 9: 18 s).
         timestep: MuJoCo timestep [s] (RK4), also the default governor sample period. 1 ms:
             the stiffest mode is the padded stop, sqrt(K_pad/m_s) = 1226 rad/s, so
-            omega*h = 1.2, well inside RK4's stability region, and the MuJoCo run stays within
-            1e-4 of the cross-check tolerances (tests/test_sim.py); 2 ms would be twice as
-            fast but puts the default pads at the edge of stability (0.1-0.26 mm slider error).
+            omega*h = 1.2, well inside RK4's stability region, and the MuJoCo run's largest
+            differences to the analytic model are 14x (slider radius) and 25x (speed) below
+            the cross-check tolerances (tests/test_sim.py). 2 ms would be twice as fast but
+            puts the default pads at the edge of stability (0.1-0.26 mm slider error) and
+            forbids a 1 ms governor sample period.
         record_period: interval between recorded samples [s]; a whole number of governor
             sample periods.
         gravity: gravity in the flywheel's plane (horizontal shaft) [m/s^2]; the paper has
