@@ -174,3 +174,20 @@ def test_repeated_torque_is_not_a_step():
     t, w = dip_trace(3.0, W_REF, t_end=9.0)
     steps = metrics.step_metrics(make_result(t, w, ((0, 3, 6), (0, 280, 280))))
     assert [s.t_step_s for s in steps] == [3.0]
+
+
+def test_linear_stability_limit_matches_simulated_divergence():
+    # Cross-check: the sampled linear FIF loop's J_DE limit against MuJoCo runs either side.
+    from vif_mujoco.batch import simulate_batch
+    from vif_mujoco.cliargs import preset_params
+
+    p = preset_params("genset").replace(**{"sim.duration": 10.0})
+    limit = metrics.stability_limit_J_DE(p)
+    assert 0.5 < limit < 5.0
+    below, above = (p.replace(**{"engine.J_DE": f * limit}) for f in (0.8, 1.25))
+    out_below, out_above = simulate_batch([below, above], "fif")
+    assert isinstance(out_below, Exception) or np.abs(out_below.omega_rad_s - W_REF).max() > W_REF
+    assert np.abs(out_above.omega_rad_s - W_REF).max() < 0.1 * W_REF
+    # The paper's engine is unstable at its own inertia: no limit exists.
+    assert math.isnan(metrics.stability_limit_J_DE(Params()))
+    assert np.abs(metrics.closed_loop_eigenvalues(Params())).max() > 1.0

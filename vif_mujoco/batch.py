@@ -26,7 +26,7 @@ from mujoco import batch as mjbatch
 
 from . import loads
 from .governor import Governor
-from .model import build_model, joint_ids
+from .model import build_spec, joint_ids
 from .ode import initial_state
 from .params import Params
 from .results import Recorder, Result, SimulationError
@@ -35,6 +35,27 @@ from .results import Recorder, Result, SimulationError
 #: so large that MuJoCo zeroes it (a governor that diverged).
 BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                       mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)
+
+
+def physics_model(p: Params, flywheel: str) -> mujoco.MjModel:
+    """The model of :func:`vif_mujoco.model.build_model` without what only rendering uses.
+
+    Geoms and meshes are deleted (every body carries an explicit inertial, so they add no mass
+    and, with contacts off, no force) and the energy computation is switched off: the dynamics
+    are the same arithmetic, bit for bit (``tests/test_sweep.py`` checks it against
+    :func:`~vif_mujoco.sim.simulate_mujoco`), while each step and each compilation is cheaper.
+    A body whose inertia would come from its geoms keeps them.
+    """
+    spec = build_spec(p, flywheel)
+    for body in spec.bodies:
+        if body.name != "world" and not body.explicitinertial:
+            return spec.compile()  # inertia from geoms: keep the full model
+    for geom in list(spec.geoms):
+        spec.delete(geom)
+    for mesh in list(spec.meshes):
+        spec.delete(mesh)
+    spec.option.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    return spec.compile()
 
 
 def _timing(p: Params) -> tuple[float, int, int, int, int]:
@@ -78,7 +99,7 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
     models, live = [], []
     for i, p in enumerate(params):
         try:
-            models.append(build_model(p, flywheel))
+            models.append(physics_model(p, flywheel))
             live.append(i)
         except Exception as exc:  # noqa: BLE001 - reported in the run's place
             out[i] = exc
@@ -134,7 +155,9 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
         for k in range(n_samples):
             omega = qvel[:, iw].copy()
             x = qpos[:, ix].copy()
-            if not (np.isfinite(omega[active]).all() and np.isfinite(x[active]).all()):
+            # omega * 0 + x is finite exactly when both are: one test for the common case.
+            if not np.isfinite(omega * 0.0 + x).all() and not np.isfinite(
+                    omega[active] * 0.0 + x[active]).all():
                 for j in active[~(np.isfinite(omega[active]) & np.isfinite(x[active]))]:
                     what, val = (("omega_rad_s", omega[j]) if not math.isfinite(omega[j])
                                  else ("x_tvs_m", x[j]))

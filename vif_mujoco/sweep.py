@@ -51,6 +51,9 @@ FLYWHEELS = ("vif", "fif")
 # Runs per chunk of the batch backend: large enough that the per-sample Python cost of the
 # vectorised governor is shared by many simulations, small enough to keep every worker busy.
 BATCH_MAX = 256
+# Batch chunks per worker: a few, so that a slow last chunk does not leave cores idle, while
+# each chunk's fixed cost (the governor's Python loop over the samples) stays small.
+CHUNKS_PER_WORKER = 2
 # A finite run whose speed leaves [0, RUNAWAY * omega_ref] has diverged: its metrics would be
 # meaningless, so it is recorded as unstable.
 RUNAWAY = 2.0
@@ -233,14 +236,15 @@ def run_chunk(runs: Sequence[RunSpec], backend: str, keep_results: bool = False)
 
 
 def chunks(runs: Sequence[RunSpec], backend: str, workers: int) -> list[list[RunSpec]]:
-    """Cut the runs into work items: single runs, or for ``batch`` even slices per worker.
+    """Cut the runs into work items: single runs, or for ``batch`` slices of one flywheel.
 
     Batch chunks hold runs of one flywheel (one MuJoCo model layout) and at most
-    :data:`BATCH_MAX` runs; there are at least ``workers`` of them when there are enough runs.
+    :data:`BATCH_MAX` runs, about ``CHUNKS_PER_WORKER`` per worker so that workers finish
+    together; VIF chunks (the costlier model) come first, to be scheduled first.
     """
     if backend != "batch":
         return [[r] for r in runs]
-    size = max(1, min(BATCH_MAX, math.ceil(len(runs) / max(workers, 1))))
+    size = max(1, min(BATCH_MAX, math.ceil(len(runs) / max(workers * CHUNKS_PER_WORKER, 1))))
     out = []
     for fw in FLYWHEELS:
         group = [r for r in runs if r.flywheel == fw]

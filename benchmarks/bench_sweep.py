@@ -1,0 +1,126 @@
+"""Sweep throughput: full Fig. 9 runs (18 s simulated each) per second of wall time.
+
+    python benchmarks/bench_sweep.py [--designs 200] [--workers N] [--engine genset]
+
+Sweeps ``--designs`` designs (a grid over springs.k_s, friction.C_F and friction.R_sfrtn), each
+with the VIF and the FIF, at the default (cross-check) timestep, through the same code as
+``vif-mujoco sweep`` (``sweep.run_sweep``, batch backend, process pool on all cores). Then, to
+say what limits the figure, it measures on this machine:
+
+- the floor: ``mujoco.mj_step`` alone for one run's steps, VIF and FIF models (no governor, no
+  Python), i.e. the most runs per second MuJoCo's RK4 can give on these cores;
+- model compilation per run (``build_model``);
+- the batch's own overhead: the vectorised governor and Batch calls, from one chunk's wall time
+  minus its MuJoCo floor;
+- the single-run MuJoCo backend (``simulate_mujoco``) on a few designs, for comparison.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import resource
+import time
+
+import mujoco
+import numpy as np
+
+from vif_mujoco import cliargs, sweep
+from vif_mujoco.batch import physics_model, simulate_batch
+from vif_mujoco.model import build_model
+from vif_mujoco.params import to_dict
+from vif_mujoco.sim import simulate_mujoco
+
+TARGET_RUNS_PER_S = 25.0  # issue 5 target on the 2-core machine
+
+
+def design_grid(n_designs: int) -> list[tuple[str, list[float]]]:
+    """A k_s x C_F x R_sfrtn grid with at least ``n_designs`` points."""
+    n_r = 2
+    n = math.ceil(math.sqrt(n_designs / n_r))
+    return [("springs.k_s", np.linspace(50000, 62000, n).tolist()),
+            ("friction.C_F", np.linspace(0.01, 0.3, n).tolist()),
+            ("friction.R_sfrtn", [100.0, 323.0])]
+
+
+def floor_s(p, flywheel: str) -> float:
+    """Wall time of mj_step alone for one run's steps (best of 3) [s]."""
+    m = build_model(p, flywheel)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    n = round(p.sim.duration / p.sim.timestep)
+    best = math.inf
+    for _ in range(3):
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        t = time.perf_counter()
+        mujoco.mj_step(m, d, n)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--designs", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=sweep.default_workers())
+    ap.add_argument("--engine", default="genset")
+    args = ap.parse_args()
+
+    p = cliargs.preset_params(args.engine)
+    params = design_grid(args.designs)
+    runs = sweep.grid({args.engine: to_dict(p)}, params, ["vif", "fif"])
+    n_designs = len(runs) // 2
+    print(f"{n_designs} designs x VIF/FIF = {len(runs)} Fig. 9 runs of {p.sim.duration:g} s, "
+          f"timestep {p.sim.timestep * 1e3:g} ms, governor every {p.sample_period * 1e3:g} ms, "
+          f"{args.workers} workers")
+
+    load0 = os.getloadavg()[0]
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    outcomes = sweep.run_sweep(runs, backend="batch", workers=args.workers, progress=True)
+    wall = time.perf_counter() - t
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+    ok = sum(o.status == "ok" for o in outcomes)
+    rate = len(runs) / wall
+    print(f"sweep: {len(runs)} runs ({ok} ok) in {wall:.2f} s = {rate:.1f} runs/s "
+          f"(target {TARGET_RUNS_PER_S:g}: {'met' if rate >= TARGET_RUNS_PER_S else 'missed'}); "
+          f"worker CPU {cpu:.1f} s = {cpu / len(runs) * 1e3:.0f} ms/run, cores busy "
+          f"{cpu / wall:.2f} of {args.workers} (load average before: {load0:.2f})")
+
+    f_vif, f_fif = floor_s(p, "vif"), floor_s(p, "fif")
+    n_steps = round(p.sim.duration / p.sim.timestep)
+    floor_rate = args.workers / (0.5 * (f_vif + f_fif))
+    print(f"floor (mj_step only, no governor): VIF {f_vif * 1e3:.0f} ms/run "
+          f"({f_vif / n_steps * 1e6:.2f} us/step), FIF {f_fif * 1e3:.0f} ms/run "
+          f"({f_fif / n_steps * 1e6:.2f} us/step) -> at most {floor_rate:.1f} runs/s on "
+          f"{args.workers} cores")
+
+    t = time.perf_counter()
+    for _ in range(10):
+        physics_model(p, "vif")
+    compile_s = (time.perf_counter() - t) / 10
+    print(f"model compilation (batch's physics-only model): {compile_s * 1e3:.1f} ms/run")
+
+    # One chunk in this process: its wall time against its MuJoCo floor is the batch overhead.
+    chunk = [r.params() for r in runs[: 2 * 32 : 2]]  # 32 VIF designs
+    t = time.perf_counter()
+    simulate_batch(chunk, "vif")
+    chunk_s = time.perf_counter() - t
+    over = chunk_s - len(chunk) * (f_vif + compile_s)
+    print(f"one batch of {len(chunk)} VIF runs, 1 thread: {chunk_s:.2f} s "
+          f"({chunk_s / len(chunk) * 1e3:.0f} ms/run; governor + Batch overhead "
+          f"{over:.2f} s = {over / n_steps * 1e6:.1f} us per governor sample for the batch)")
+
+    t = time.perf_counter()
+    for r in runs[:4]:
+        simulate_mujoco(r.params(), r.flywheel)
+    single = (time.perf_counter() - t) / 4
+    print(f"single-run MuJoCo backend: {single * 1e3:.0f} ms/run, one core "
+          f"({args.workers / single:.1f} runs/s if every core ran one)")
+    print(f"sweep rate / floor rate = {rate / floor_rate:.2f}; CPU per run / floor CPU per run "
+          f"= {cpu / len(runs) / (0.5 * (f_vif + f_fif)):.2f}")
+
+
+if __name__ == "__main__":
+    main()
