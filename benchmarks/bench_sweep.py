@@ -1,6 +1,7 @@
 """Sweep throughput: full Fig. 9 runs (18 s simulated each) per second of wall time.
 
     python benchmarks/bench_sweep.py [--designs 200] [--workers N] [--engine genset]
+        [--timestep SECONDS]
 
 Sweeps ``--designs`` designs (a grid over springs.k_s, friction.C_F and friction.R_sfrtn), each
 with the VIF and the FIF, at the default (cross-check) timestep, through the same code as
@@ -26,7 +27,7 @@ import time
 import mujoco
 import numpy as np
 
-from vif_mujoco import cliargs, sweep
+from vif_mujoco import batch, cliargs, sweep
 from vif_mujoco.batch import physics_model, simulate_batch
 from vif_mujoco.model import build_model
 from vif_mujoco.params import to_dict
@@ -64,9 +65,14 @@ def main() -> None:
     ap.add_argument("--designs", type=int, default=200)
     ap.add_argument("--workers", type=int, default=sweep.default_workers())
     ap.add_argument("--engine", default="genset")
+    ap.add_argument("--timestep", type=float, default=None,
+                    help="MuJoCo timestep and governor period [s] (default: the preset's, the "
+                         "cross-check timestep)")
     args = ap.parse_args()
 
     p = cliargs.preset_params(args.engine)
+    if args.timestep:
+        p = p.replace(**{"sim.timestep": args.timestep, "governor.sample_period": 0.0})
     params = design_grid(args.designs)
     runs = sweep.grid({args.engine: to_dict(p)}, params, ["vif", "fif"])
     n_designs = len(runs) // 2
@@ -102,15 +108,22 @@ def main() -> None:
     compile_s = (time.perf_counter() - t) / 10
     print(f"model compilation (batch's physics-only model): {compile_s * 1e3:.1f} ms/run")
 
-    # One chunk in this process: its wall time against its MuJoCo floor is the batch overhead.
-    chunk = [r.params() for r in runs[: 2 * 32 : 2]]  # 32 VIF designs
-    t = time.perf_counter()
-    simulate_batch(chunk, "vif")
-    chunk_s = time.perf_counter() - t
-    over = chunk_s - len(chunk) * (f_vif + compile_s)
-    print(f"one batch of {len(chunk)} VIF runs, 1 thread: {chunk_s:.2f} s "
-          f"({chunk_s / len(chunk) * 1e3:.0f} ms/run; governor + Batch overhead "
-          f"{over:.2f} s = {over / n_steps * 1e6:.1f} us per governor sample for the batch)")
+    # One chunk per flywheel in this process, split into compilation, MuJoCo and the rest.
+    split = {}
+    for fw, offset in (("vif", 0), ("fif", 1)):
+        chunk = [r.params() for r in runs[offset: 2 * 32: 2]]  # 32 designs
+        simulate_batch(chunk, fw)
+        st = dict(batch.last_stats)
+        split[fw] = {k: v / len(chunk) for k, v in st.items()}
+        rest = st["total_s"] - st["compile_s"] - st["step_s"]
+        per = split[fw]
+        print(f"one batch of {len(chunk)} {fw.upper()} runs, 1 thread: "
+              f"{per['total_s'] * 1e3:.0f} ms/run = compile {per['compile_s'] * 1e3:.1f} + "
+              f"MuJoCo Batch.step {per['step_s'] * 1e3:.0f} ({per['step_s'] / n_steps * 1e6:.2f} "
+              f"us/step) + governor and the rest {rest / len(chunk) * 1e3:.1f}")
+    mj = 0.5 * (split["vif"]["step_s"] + split["fif"]["step_s"])
+    print(f"MuJoCo alone along the governed trajectories: at most {args.workers / mj:.1f} runs/s "
+          f"on {args.workers} cores (mean {mj * 1e3:.0f} ms of RK4 stepping per run)")
 
     t = time.perf_counter()
     for r in runs[:4]:
@@ -118,8 +131,8 @@ def main() -> None:
     single = (time.perf_counter() - t) / 4
     print(f"single-run MuJoCo backend: {single * 1e3:.0f} ms/run, one core "
           f"({args.workers / single:.1f} runs/s if every core ran one)")
-    print(f"sweep rate / floor rate = {rate / floor_rate:.2f}; CPU per run / floor CPU per run "
-          f"= {cpu / len(runs) / (0.5 * (f_vif + f_fif)):.2f}")
+    print(f"sweep rate / MuJoCo-only rate = {rate * mj / args.workers:.2f}; worker CPU per run / "
+          f"MuJoCo per run = {cpu / len(runs) / mj:.2f}")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,11 @@ BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN
                       mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)
 
 
+#: Wall-time split of the last :func:`simulate_batch` call in this process [s]: model
+#: compilation, MuJoCo's ``Batch.step`` calls, and everything else (the governor's Python loop).
+last_stats: dict[str, float] = {}
+
+
 def physics_model(p: Params, flywheel: str) -> mujoco.MjModel:
     """The model of :func:`vif_mujoco.model.build_model` without what only rendering uses.
 
@@ -48,7 +53,7 @@ def physics_model(p: Params, flywheel: str) -> mujoco.MjModel:
     """
     spec = build_spec(p, flywheel)
     for body in spec.bodies:
-        if body.name != "world" and not body.explicitinertial:
+        if body.name != "world" and not body.explicitinertial and len(body.geoms):
             return spec.compile()  # inertia from geoms: keep the full model
     for geom in list(spec.geoms):
         spec.delete(geom)
@@ -83,6 +88,9 @@ def simulate_batch(params: Sequence[Params], flywheel: str = "vif",
         :class:`SimulationError` if it went unstable).
     """
     out: list[Result | Exception | None] = [None] * len(params)
+    last_stats.clear()
+    last_stats.update(compile_s=0.0, step_s=0.0, total_s=0.0)
+    start = time.perf_counter()
     groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(params):
         groups.setdefault(_timing(p), []).append(i)
@@ -90,6 +98,7 @@ def simulate_batch(params: Sequence[Params], flywheel: str = "vif",
         for i, res in zip(idx, _run_group([params[i] for i in idx], flywheel, nthread),
                           strict=True):
             out[i] = res
+    last_stats["total_s"] = time.perf_counter() - start
     return out  # type: ignore[return-value]
 
 
@@ -103,6 +112,7 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
             live.append(i)
         except Exception as exc:  # noqa: BLE001 - reported in the run's place
             out[i] = exc
+    last_stats["compile_s"] += time.perf_counter() - start
     if not live:
         return out  # type: ignore[return-value]
     ps = [params[i] for i in live]
@@ -151,6 +161,8 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
         step_ids = active
 
     j_rec = 0
+    step_s = 0.0
+    clock = time.perf_counter
     with np.errstate(invalid="ignore", over="ignore"):
         for k in range(n_samples):
             omega = qvel[:, iw].copy()
@@ -181,12 +193,15 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
             ctrl[:, u_de] = T_de
             ctrl[:, u_load] = T_load[k]
             ctrl[:, u_tvs] = u
+            t_step = clock()
             try:
                 b.step(step_ids, nstep=substeps)
+                step_s += clock() - t_step
             except mjbatch.SimulationError as exc:
                 for j in exc.ids:
                     fail(int(j), f"mujoco simulation went unstable: MuJoCo raised "
                                  f"{b.error(int(j))!r} before t = {(k + 1) * Ts:.6g} s")
+    last_stats["step_s"] += step_s
     wall = (time.perf_counter() - start) / n
     for j, i in enumerate(live):
         if j in failed:
