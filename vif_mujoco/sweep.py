@@ -380,6 +380,10 @@ class DaskExecutor:
             self.client = Client(self.cluster)
         return self.client.get_executor()
 
+    def threads(self) -> int:
+        """Worker threads in the cluster (to size the batch chunks)."""
+        return max(1, sum(self.client.nthreads().values())) if self.client else self.workers
+
     def __exit__(self, *exc) -> None:
         if self.client is not None:
             self.client.close()
@@ -484,7 +488,10 @@ def _main(args: argparse.Namespace) -> int:
     kw = dict(backend=args.backend, workers=workers, keep_results=args.timeseries,
               progress=not args.no_progress, on_outcomes=save_series)
     if args.executor == "dask":
-        with DaskExecutor(args.scheduler, workers) as ex:
+        dask_ex = DaskExecutor(args.scheduler, workers)
+        with dask_ex as ex:
+            if args.scheduler and not args.workers:
+                kw["workers"] = workers = dask_ex.threads()
             outcomes = run_sweep(runs, executor=ex, **kw)
     else:
         outcomes = run_sweep(runs, **kw)
