@@ -176,7 +176,8 @@ def test_repeated_torque_is_not_a_step():
     assert [s.t_step_s for s in steps] == [3.0]
 
 
-def test_linear_stability_limit_matches_simulated_divergence():
+def test_linear_stability_limit_matches_simulated_divergence(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the diverging run's warnings to ./MUJOCO_LOG.TXT
     # Cross-check: the sampled linear FIF loop's J_DE limit against MuJoCo runs either side.
     from vif_mujoco.batch import simulate_batch
     from vif_mujoco.cliargs import preset_params

@@ -23,7 +23,9 @@ REL_TOL = 1e-9
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    res = report.make_report(out, quick=True, workers=2, progress=False)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(out)  # the J_DE sweep's diverging runs make MuJoCo write MUJOCO_LOG.TXT here
+        res = report.make_report(out, quick=True, workers=2, progress=False)
     return out, res
 
 
@@ -77,8 +79,10 @@ def test_claim_numbers_match_independent_computations(quick_report):
         assert c["noload_speed"][f"omega_{fw_name}_rad_s"] == pytest.approx(mean, rel=REL_TOL)
 
 
-def test_report_cli_quick(tmp_path):
+def test_report_cli_quick(tmp_path, monkeypatch):
     from vif_mujoco import cli
+
+    monkeypatch.chdir(tmp_path)
 
     assert cli.main(["report", "--quick", "--out", str(tmp_path), "--no-progress",
                      "--workers", "1"]) == 0

@@ -90,7 +90,8 @@ def test_dask_without_scheduler_starts_a_local_cluster(tmp_path):
     assert [r["status"] for r in rows] == ["ok", "ok"]
 
 
-def test_failing_runs_keep_their_row_and_do_not_stop_the_others(tmp_path):
+def test_failing_runs_keep_their_row_and_do_not_stop_the_others(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the diverging run's warnings to ./MUJOCO_LOG.TXT
     # friction.C_F = -1 breaks a rule; engine.c = 2000 N m s/rad makes the operating point
     # explode (dT/domega far above any damping): both must be rows, beside normal runs.
     argv = ["sweep", "--param", "friction.C_F=0.05,-1", "--param", "engine.c=2.095,2000",
@@ -144,7 +145,8 @@ def test_batch_reports_an_unbuildable_model_in_its_place():
     np.testing.assert_array_equal(out[0].omega_rad_s, out[2].omega_rad_s)
 
 
-def test_batch_takes_a_diverging_run_out_and_runs_the_others():
+def test_batch_takes_a_diverging_run_out_and_runs_the_others(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the diverging run's warnings to ./MUJOCO_LOG.TXT
     ok = Params().replace(**{"sim.duration": 3.5})
     out = simulate_batch([ok, ok.replace(**{"engine.c": 2000.0})], "fif")
     assert isinstance(out[1], SimulationError)

@@ -518,7 +518,8 @@ def register(subparsers) -> None:
         description="Run a grid of scenarios (every combination of --param values, engines and "
                     "flywheels) in parallel and write DIR/sweep.csv: one row per run with its "
                     "parameters, status (ok, invalid, unstable, error), error message and "
-                    "transient metrics (ISO 8528-5 class per load step).")
+                    "transient metrics (ISO 8528-5 class per load step). --engine takes a "
+                    "comma list of presets, e.g. --engine paper,genset.")
     sp.add_argument("--param", action="append", default=[], metavar="KEY=SPEC",
                     help="swept parameter: KEY=START:STOP:N (N evenly spaced values, both ends "
                          "included) or KEY=a,b,c; SI units; repeatable (a grid of all "
