@@ -29,6 +29,7 @@ import dataclasses
 import itertools
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
@@ -339,7 +340,13 @@ def run_sweep(runs: Sequence[RunSpec], backend: str = "batch", workers: int | No
             take(run_chunk(c, backend, keep_results))
     else:
         own = executor is None
-        ex = executor or concurrent.futures.ProcessPoolExecutor(max_workers=workers)
+        if own:
+            # forkserver, not fork: the caller may hold threads (a Dask client's, an EGL
+            # renderer's) that a forked child would inherit half-locked.
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
+        ex = executor or concurrent.futures.ProcessPoolExecutor(max_workers=workers,
+                                                                mp_context=ctx)
         try:
             futures = {ex.submit(run_chunk, c, backend, keep_results): c for c in work}
             for fut in concurrent.futures.as_completed(futures):
