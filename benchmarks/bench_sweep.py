@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import resource
 import time
 
 import mujoco
@@ -81,18 +80,14 @@ def main() -> None:
           f"{args.workers} workers")
 
     load0 = os.getloadavg()[0]
-    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     outcomes = sweep.run_sweep(runs, backend="batch", workers=args.workers, progress=True)
     wall = time.perf_counter() - t
-    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     ok = sum(o.status == "ok" for o in outcomes)
     rate = len(runs) / wall
     print(f"sweep: {len(runs)} runs ({ok} ok) in {wall:.2f} s = {rate:.1f} runs/s "
           f"(target {TARGET_RUNS_PER_S:g}: {'met' if rate >= TARGET_RUNS_PER_S else 'missed'}); "
-          f"worker CPU {cpu:.1f} s = {cpu / len(runs) * 1e3:.0f} ms/run, cores busy "
-          f"{cpu / wall:.2f} of {args.workers} (load average before: {load0:.2f})")
+          f"machine load average before: {load0:.2f} (other processes share the cores)")
 
     f_vif, f_fif = floor_s(p, "vif"), floor_s(p, "fif")
     n_steps = round(p.sim.duration / p.sim.timestep)
@@ -131,8 +126,7 @@ def main() -> None:
     single = (time.perf_counter() - t) / 4
     print(f"single-run MuJoCo backend: {single * 1e3:.0f} ms/run, one core "
           f"({args.workers / single:.1f} runs/s if every core ran one)")
-    print(f"sweep rate / MuJoCo-only rate = {rate * mj / args.workers:.2f}; worker CPU per run / "
-          f"MuJoCo per run = {cpu / len(runs) / mj:.2f}")
+    print(f"sweep rate / MuJoCo-only rate = {rate * mj / args.workers:.2f}")
 
 
 if __name__ == "__main__":
