@@ -14,7 +14,8 @@ SHORT = ["--set", "sim.duration=0.2", "--set", "governor.sample_period=0.001"]
 
 def test_simulate_writes_csv_and_summary(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["simulate", "--backend", "ode", "--flywheel", "vif", "--out", str(out)] + SHORT) == 0
+    argv = ["simulate", "--backend", "ode", "--flywheel", "vif", "--out", str(out), *SHORT]
+    assert main(argv) == 0
     header = (out / "timeseries.csv").read_text().splitlines()[0]
     assert header == ",".join(CSV_COLUMNS)
     summary = json.loads((out / "summary.json").read_text())

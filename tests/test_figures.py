@@ -41,7 +41,7 @@ def _check_axes(ax, title_start):
 def test_fig9_has_six_labelled_panels_with_vif_and_fif(fig9_runs):
     vif, fif = fig9_runs
     figs = figures.fig9(vif, fif)
-    panels = {k[4]: f for k, f in figs.items() if k != "fig9_all"}
+    panels = {k[5]: f for k, f in figs.items() if k != "fig9_all"}
     assert sorted(panels) == list("abcdef")
     for letter, fig in panels.items():
         (ax,) = fig.axes[:1]
@@ -56,7 +56,7 @@ def test_fig9_has_six_labelled_panels_with_vif_and_fif(fig9_runs):
 
 def test_fig9_second_slider_is_plotted_negative(fig9_runs):
     vif, fif = fig9_runs
-    ax = figures.fig9(vif, fif)["fig9d_slider_displacement"].axes[0]
+    ax = figures.fig9(vif, fif)["fig9_d_slider_displacement"].axes[0]
     first, second = ax.get_lines()
     np.testing.assert_array_equal(first.get_ydata(), vif.r1_m)
     np.testing.assert_array_equal(second.get_ydata(), -vif.r2_m)
@@ -64,7 +64,7 @@ def test_fig9_second_slider_is_plotted_negative(fig9_runs):
 
 def test_fig9_speed_lines_are_the_two_runs(fig9_runs):
     vif, fif = fig9_runs
-    ax = figures.fig9(vif, fif)["fig9b_speed"].axes[0]
+    ax = figures.fig9(vif, fif)["fig9_b_speed"].axes[0]
     v, f = ax.get_lines()
     np.testing.assert_array_equal(v.get_ydata(), vif.omega_rad_s)
     np.testing.assert_array_equal(f.get_ydata(), fif.omega_rad_s)
@@ -117,12 +117,12 @@ def test_figures_command_writes_every_file(tmp_path, capsys):
                        *SHORT_SET])
     assert status == 0
     names = {p.name for p in tmp_path.glob("*.png")}
-    expected = {"fig9a_load_torque.png", "fig9b_speed.png", "fig9c_engine_torque.png",
-                "fig9d_slider_displacement.png", "fig9e_spring_force.png", "fig9f_inertia.png",
-                "fig12a_slider_displacement.png", "fig12b_inertia.png"}
+    expected = {"fig9_a_load_torque.png", "fig9_b_speed.png", "fig9_c_engine_torque.png",
+                "fig9_d_slider_displacement.png", "fig9_e_spring_force.png", "fig9_f_inertia.png",
+                "fig12_a_slider_displacement.png", "fig12_b_inertia.png"}
     for n in ("fig10", "fig11"):
-        expected |= {f"{n}a_speed.png", f"{n}b_engine_torque.png",
-                     f"{n}c_slider_displacement.png", f"{n}d_inertia.png"}
+        expected |= {f"{n}_a_speed.png", f"{n}_b_engine_torque.png",
+                     f"{n}_c_slider_displacement.png", f"{n}_d_inertia.png"}
     expected |= {f"{n}_all.png" for n in figures.FIGURES}
     assert names == expected
     assert "runs" in capsys.readouterr().err  # progress went to stderr
@@ -144,10 +144,10 @@ def test_figures_command_rejects_an_unknown_figure(tmp_path, capsys):
 def test_figures_can_be_made_from_the_mujoco_backend(tmp_path, short_params):
     assert cli.main(["figures", "--out", str(tmp_path), "--backend", "mujoco", "--only",
                      "fig9,fig11", "--count", "2", *SHORT_SET]) == 0
-    assert (tmp_path / "fig9b_speed.png").exists()
-    assert (tmp_path / "fig11c_slider_displacement.png").exists()
+    assert (tmp_path / "fig9_b_speed.png").exists()
+    assert (tmp_path / "fig11_c_slider_displacement.png").exists()
     vif = simulate(short_params, "vif", backend="mujoco")
     fif = simulate(short_params, "fif", backend="mujoco")
-    ax = figures.fig9(vif, fif)["fig9b_speed"].axes[0]
+    ax = figures.fig9(vif, fif)["fig9_b_speed"].axes[0]
     assert len(ax.get_lines()) == 2
     assert "mujoco" in figures.fig9(vif, fif)["fig9_all"].texts[-1].get_text()

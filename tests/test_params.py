@@ -5,7 +5,15 @@ import math
 import pytest
 
 from vif_mujoco.params import (
-    Engine, Flywheel, ParamError, Params, Springs, from_dict, load_toml, parse_override, to_dict,
+    Engine,
+    Flywheel,
+    ParamError,
+    Params,
+    Springs,
+    from_dict,
+    load_toml,
+    parse_override,
+    to_dict,
 )
 
 

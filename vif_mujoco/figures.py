@@ -10,7 +10,7 @@ that already has the runs does not re-simulate:
     figures.sweep_figure("fig10", values, runs, out_dir)
 
 and from the command line ``vif-mujoco figures --out DIR [--only fig9,fig10] [--count N]``.
-Files: one PNG per panel (``fig9a_load_torque.png`` ... ``fig12b_inertia.png``) and one PNG
+Files: one PNG per panel (``fig9_a_load_torque.png`` ... ``fig12_b_inertia.png``) and one PNG
 per figure with all its panels (``fig9_all.png`` ...). Sweeps run their simulations in
 parallel worker processes, with progress on stderr.
 
@@ -291,14 +291,14 @@ def fig9(vif: Result, fif: Result, out_dir: str | Path | None = None) -> dict[st
         out_dir: if given, write ``<stem>.png`` for each figure there.
 
     Returns:
-        Figures by file stem: ``fig9a_load_torque`` ... ``fig9f_inertia`` and ``fig9_all``.
+        Figures by file stem: ``fig9_a_load_torque`` ... ``fig9_f_inertia`` and ``fig9_all``.
     """
     figs: dict[str, Figure] = {}
     for letter, quantity, title in FIG9_PANELS:
         fig = _new_figure(PANEL_SIZE_IN)
         _draw_fig9_panel(fig.add_subplot(), quantity, title, vif, fif)
         _footer(fig, vif)
-        figs[f"fig9{letter}_{quantity}"] = fig
+        figs[f"fig9_{letter}_{quantity}"] = fig
     fig = _new_figure((2 * PANEL_SIZE_IN[0], 3 * PANEL_SIZE_IN[1]))
     axes = fig.subplots(3, 2).ravel()
     for ax, (_, quantity, title) in zip(axes, FIG9_PANELS, strict=True):
@@ -342,7 +342,7 @@ def sweep_figure(name: str, values: Sequence[float], results: Sequence[Result],
         out_dir: if given, write ``<stem>.png`` for each figure there.
 
     Returns:
-        Figures by file stem, e.g. ``fig10a_speed`` ... ``fig10d_inertia`` and ``fig10_all``.
+        Figures by file stem, e.g. ``fig10_a_speed`` ... ``fig10_d_inertia`` and ``fig10_all``.
     """
     sweep = SWEEPS[name]
     if len(values) != len(results) or not results:
@@ -352,7 +352,7 @@ def sweep_figure(name: str, values: Sequence[float], results: Sequence[Result],
         fig = _new_figure(PANEL_SIZE_IN)
         _draw_sweep_panel(fig.add_subplot(), sweep, quantity, title, values, results)
         _footer(fig, results[0])
-        figs[f"{name}{letter}_{quantity}"] = fig
+        figs[f"{name}_{letter}_{quantity}"] = fig
     ncols = 2
     nrows = (len(sweep.panels) + 1) // 2
     fig = _new_figure((ncols * PANEL_SIZE_IN[0], nrows * PANEL_SIZE_IN[1]))
@@ -475,7 +475,7 @@ def register(subparsers) -> None:
         "figures", help="reproduce the paper's Figs. 9-12 as PNG files",
         description="Simulate and plot the paper's Fig. 9 (VIF against FIF under the Fig. 9 "
                     "load) and the parameter-influence Figs. 10 (C_F), 11 (k_s) and 12 "
-                    "(R_sfrtn). Writes one PNG per panel (fig9a_load_torque.png ...) and one "
+                    "(R_sfrtn). Writes one PNG per panel (fig9_a_load_torque.png ...) and one "
                     "per figure (fig9_all.png ...).")
     sp.add_argument("--out", required=True, metavar="DIR", help="output directory")
     add_backend_option(sp)
