@@ -22,9 +22,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
-import multiprocessing
 import os
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -39,7 +37,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .backends import simulate  # noqa: E402
+from .parallel import process_pool  # noqa: E402
 from .params import Params  # noqa: E402
+from .progress import Progress  # noqa: E402
 from .results import Result  # noqa: E402
 
 FIGURES = ("fig9", "fig10", "fig11", "fig12")
@@ -198,31 +198,19 @@ def run_many(jobs: Sequence[tuple[Params, str]], backend: str, workers: int | No
     full = [(p, fw, backend) for p, fw in jobs]
     n = len(full)
     workers = min(workers or os.cpu_count() or 1, n) if n else 1
-    start = time.perf_counter()
-
-    def report(done: int) -> None:
-        if progress:
-            end = "\n" if done == n else ""
-            print(f"\r{label}: {done}/{n} runs ({time.perf_counter() - start:.1f} s)",
-                  end=end, file=sys.stderr, flush=True)
-
-    report(0)
+    bar = Progress(n, label, enabled=progress)
     if workers <= 1:
         out = []
         for job in full:
             out.append(_run_one(job))
-            report(len(out))
+            bar.advance()
         return out
     results: list[Result | None] = [None] * n
-    # forkserver, not fork: the caller may hold threads (an EGL renderer's, a dask client's)
-    # that a forked child would inherit half-locked.
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with process_pool(workers) as pool:
         futures = {pool.submit(_run_one, job): i for i, job in enumerate(full)}
-        for done, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+        for fut in concurrent.futures.as_completed(futures):
             results[futures[fut]] = fut.result()
-            report(done)
+            bar.advance()
     return results  # type: ignore[return-value]
 
 

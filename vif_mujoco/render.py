@@ -46,6 +46,7 @@ from PIL import Image, ImageDraw, ImageFont  # noqa: E402
 
 from . import inertia, loads  # noqa: E402
 from .params import ParamError, Params  # noqa: E402
+from .progress import Progress  # noqa: E402
 from .results import Result  # noqa: E402
 
 VIEWS = ("corotating", "world")
@@ -404,28 +405,6 @@ class RenderStats:
     results: dict[str, Result]
 
 
-class Progress:
-    """A progress bar on stderr, redrawn at most every 0.2 s."""
-
-    def __init__(self, total: int, label: str = "render", enabled: bool = True):
-        self.total, self.label, self.enabled = total, label, enabled
-        self.start = self.last = time.perf_counter()
-
-    def update(self, done: int) -> None:
-        """Show ``done`` of ``total``; a newline when finished."""
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if done < self.total and now - self.last < 0.2:
-            return
-        self.last = now
-        n = 30
-        fill = round(n * done / max(self.total, 1))
-        print(f"\r{self.label} [{'#' * fill}{'.' * (n - fill)}] {done}/{self.total} frames "
-              f"{now - self.start:5.1f} s", end="\n" if done >= self.total else "",
-              file=sys.stderr, flush=True)
-
-
 def frame_times(start: float, stop: float, fps: float, speed: float) -> np.ndarray:
     """Simulated time of each frame [s]: ``start + i*speed/fps`` for ``[start, stop)``."""
     n = max(1, round((stop - start) * fps / speed))
@@ -489,7 +468,8 @@ def render_video(params: Params | None = None, flywheel: str = "both",
             times = np.append(times, stop)
         out.parent.mkdir(parents=True, exist_ok=True)
         frames = _frames(sims, views, layout, names, strip, font, speed, times, still,
-                         Progress(len(times), "render", progress and not still))
+                         Progress(len(times), "render", unit="frames",
+                                  enabled=progress and not still))
         if still:
             Image.fromarray(next(frames)).save(out)
             n_frames = 1

@@ -321,7 +321,8 @@ def step_table(d: Done, engine: str) -> str:
         rows.append([f"{mv[s + 't_step_s']:g}", f"{mv[s + 'T_before_Nm']:g} -> "
                      f"{mv[s + 'T_after_Nm']:g}",
                      f"{f(df, 4)} ({f(mf[s + 'dev_pct'], 3)} %)",
-                     f"{f(dv, 4)} ({f(mv[s + 'dev_pct'], 3)} %)", f"{red:+.2f}",
+                     f"{f(dv, 4)} ({f(mv[s + 'dev_pct'], 3)} %)",
+                     f"{red:+.2f}" if math.isfinite(red) else "-",
                      f"{f(mf[s + 'overshoot_rad_s'], 3)} / {f(mv[s + 'overshoot_rad_s'], 3)}",
                      f"{f(mf[s + 'recovery_s'], 3)} / {f(mv[s + 'recovery_s'], 3)}",
                      f"{f(mf[s + 'omega_ss_rad_s'], 5)} / {f(mv[s + 'omega_ss_rad_s'], 5)}",

@@ -29,12 +29,9 @@ import dataclasses
 import itertools
 import json
 import math
-import multiprocessing
-import os
-import sys
 import time
 import traceback
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,7 +40,9 @@ import numpy as np
 
 from . import metrics
 from .cliargs import add_param_options, engine_presets, params_from_args
+from .parallel import default_workers, process_pool
 from .params import SECTIONS, ParamError, Params, from_dict, parse_override, to_dict
+from .progress import Progress
 from .results import Result, SimulationError
 
 BACKENDS = ("batch", "mujoco", "ode")
@@ -254,55 +253,6 @@ def chunks(runs: Sequence[RunSpec], backend: str, workers: int) -> list[list[Run
     return out
 
 
-class Progress:
-    """A one-line progress bar on a stream (stderr): runs done, failures, rate, ETA."""
-
-    def __init__(self, total: int, stream=None, width: int = 30, enabled: bool = True):
-        self.total, self.width, self.enabled = total, width, enabled
-        self.stream = stream or sys.stderr
-        self.done = self.failed = 0
-        self.start = time.perf_counter()
-        self._last = 0.0
-        # On a terminal the bar redraws in place; in a log, a line every few seconds.
-        tty = getattr(self.stream, "isatty", lambda: False)()
-        self._end, self._every = ("\r", 0.1) if tty else ("\n", 5.0)
-        self._draw(force=True)
-
-    def update(self, outcomes: Iterable[Outcome]) -> None:
-        """Count finished runs and redraw (at most 10 times a second)."""
-        for o in outcomes:
-            self.done += 1
-            self.failed += o.status != "ok"
-        self._draw(force=self.done == self.total)
-
-    def _draw(self, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not force and now - self._last < self._every:
-            return
-        self._last = now
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * round(frac * self.width)
-        rate = self.done / max(now - self.start, 1e-9)
-        eta = (self.total - self.done) / rate if rate > 0 else math.inf
-        eta_s = f"{eta:5.0f} s" if math.isfinite(eta) else "    ? s"
-        lead = "\r" if self._end == "\r" else ""
-        self.stream.write(f"{lead}sweep [{bar:<{self.width}}] {self.done}/{self.total} runs, "
-                          f"{self.failed} failed, {rate:6.2f} runs/s, ETA {eta_s}")
-        if self._end == "\n" or self.done == self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
-def default_workers() -> int:
-    """All cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
-
-
 def run_sweep(runs: Sequence[RunSpec], backend: str = "batch", workers: int | None = None,
               executor: concurrent.futures.Executor | None = None, keep_results: bool = False,
               progress: bool = True,
@@ -325,13 +275,13 @@ def run_sweep(runs: Sequence[RunSpec], backend: str = "batch", workers: int | No
     """
     workers = workers or default_workers()
     work = chunks(runs, backend, workers)
-    bar = Progress(len(runs), enabled=progress)
+    bar = Progress(len(runs), "sweep", enabled=progress)
     done: dict[int, Outcome] = {}
 
     def take(outs: list[Outcome]) -> None:
         for o in outs:
             done[o.index] = o
-        bar.update(outs)
+        bar.advance(len(outs), failed=sum(o.status != "ok" for o in outs))
         if on_outcomes:
             on_outcomes(outs)
 
@@ -340,13 +290,7 @@ def run_sweep(runs: Sequence[RunSpec], backend: str = "batch", workers: int | No
             take(run_chunk(c, backend, keep_results))
     else:
         own = executor is None
-        if own:
-            # forkserver, not fork: the caller may hold threads (a Dask client's, an EGL
-            # renderer's) that a forked child would inherit half-locked.
-            methods = multiprocessing.get_all_start_methods()
-            ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
-        ex = executor or concurrent.futures.ProcessPoolExecutor(max_workers=workers,
-                                                                mp_context=ctx)
+        ex = executor or process_pool(workers)
         try:
             futures = {ex.submit(run_chunk, c, backend, keep_results): c for c in work}
             for fut in concurrent.futures.as_completed(futures):
