@@ -485,7 +485,7 @@ def register(subparsers) -> None:
     sp.add_argument("--executor", choices=EXECUTORS, default="process",
                     help="process: a process pool here (default); dask: a Dask cluster")
     sp.add_argument("--scheduler", metavar="ADDRESS",
-                    help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: a "
+                    help="Dask scheduler address, e.g. tcp://HOST:8786 (default: a "
                          "LocalCluster on 127.0.0.1 started for the sweep)")
     sp.add_argument("--backend", choices=BACKENDS, default="batch",
                     help="batch: the MuJoCo model, many simulations stepped together (default); "
