@@ -85,3 +85,14 @@ def add_backend_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=BACKENDS, default=DEFAULT_BACKEND,
                         help="mujoco: the multibody model; ode: the analytic reference "
                              f"(Eqs. 8-12 with SciPy) (default {DEFAULT_BACKEND})")
+
+
+def positive_int(text: str) -> int:
+    """Argparse type: a whole number >= 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n} must be >= 1")
+    return n

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics
-from .cliargs import add_param_options, engine_presets, params_from_args
+from .cliargs import add_param_options, engine_presets, params_from_args, positive_int
 from .parallel import default_workers, process_pool
 from .params import SECTIONS, ParamError, Params, from_dict, parse_override, to_dict
 from .progress import Progress
@@ -386,16 +386,6 @@ def timeseries_name(r: RunSpec) -> str:
 
 # --- command line ----------------------------------------------------------------------------
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{n} must be >= 1")
-    return n
-
-
 def _names(text: str, allowed: Sequence[str] | None, what: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
@@ -480,7 +470,7 @@ def register(subparsers) -> None:
     sp.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sp.add_argument("--timeseries", action="store_true",
                     help="also write each run's time series to DIR/timeseries/")
-    sp.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    sp.add_argument("--workers", type=positive_int, default=None, metavar="N",
                     help="parallel workers (default: all cores)")
     sp.add_argument("--executor", choices=EXECUTORS, default="process",
                     help="process: a process pool here (default); dask: a Dask cluster")
