@@ -1,5 +1,6 @@
 """Load profiles: Fig. 9 default, lookup at phase boundaries, validation."""
 
+import numpy as np
 import pytest
 
 from vif_mujoco import loads
@@ -30,8 +31,14 @@ def test_bad_profiles_are_rejected_naming_the_field(times, torques, field):
         Load(times=times, torques=torques)
 
 
+def test_phase_mask_includes_both_ends():
+    t = np.arange(0, 7) * 1.0
+    assert loads.phase_mask(t, 3.0, 6.0).tolist() == [False] * 3 + [True] * 4
+
+
 def test_profile_from_toml(tmp_path):
+    from vif_mujoco.params import load_toml
+
     f = tmp_path / "step.toml"
     f.write_text("[load]\ntimes = [0, 1.5]\ntorques = [0, 100]\n")
-    assert loads.resolve(str(f)).torques == (0.0, 100.0)
-    assert loads.resolve("step280").torques == (0.0, 280.0)
+    assert load_toml(f).load.torques == (0.0, 100.0)

@@ -1,20 +1,16 @@
-"""Piecewise-constant load torque profiles (Fig. 9 by default, others from TOML)."""
+"""Piecewise-constant load torque profiles (Fig. 9 by default; others from a TOML ``[load]``)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from .params import Load, ParamError, load_toml
+from .params import Load
 
 FIG9 = Load()  # 0 / 280 / 70 / 280 / 70 / 0 N m, 3 s each (Fig. 9a)
 
-PROFILES: dict[str, Load] = {
-    "fig9": FIG9,
-    "step280": Load(times=(0.0, 3.0), torques=(0.0, 280.0)),
-    "none": Load(times=(0.0,), torques=(0.0,)),
-}
+# Sample times are multiples of the sample period in floating point; a phase boundary is matched
+# within this slack [s].
+TIME_SLACK_S = 1e-9
 
 
 def torque_at(load: Load, t):
@@ -35,13 +31,10 @@ def phases(load: Load, duration: float) -> list[tuple[float, float, float]]:
     return out
 
 
-def resolve(spec: str) -> Load:
-    """A load profile from a name in :data:`PROFILES` or a TOML file with a ``[load]`` table."""
-    if spec in PROFILES:
-        return PROFILES[spec]
-    path = Path(spec)
-    if path.suffix != ".toml":
-        raise ParamError(
-            f"--load {spec!r}: not a known profile ({', '.join(PROFILES)}) or a .toml file"
-        )
-    return load_toml(path).load
+def phase_mask(t, t0: float, t1: float):
+    """Boolean mask of the sample times ``t`` [s] in the closed phase ``[t0, t1]``.
+
+    A phase includes its end: the state at ``t1`` is produced by the phase's load alone.
+    """
+    t = np.asarray(t)
+    return (t >= t0 - TIME_SLACK_S) & (t <= t1 + TIME_SLACK_S)
