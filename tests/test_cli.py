@@ -79,14 +79,37 @@ def test_module_entry_point_exits_2_without_traceback(tmp_path):
     assert "friction.C_F" in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_every_command_has_help():
+def test_every_option_of_every_command_has_help():
     from vif_mujoco.cli import build_parser
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
+    assert {"simulate", "fig9", "render", "figures", "sweep", "report"} <= set(sub.choices)
     for name, sp in sub.choices.items():
-        text = sp.format_help()
-        assert "--" in text, name
+        undocumented = [a.dest for a in sp._actions
+                        if a.option_strings and a.dest != "help" and not a.help]
+        assert not undocumented, (name, undocumented)
+
+
+def test_config_and_set_are_judged_together(tmp_path):
+    # A 4 ms timestep from the file and a 4 ms delay from --set are valid together, though the
+    # file alone (with the default 2 ms delay) would not be.
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[sim]\ntimestep = 0.004\nduration = 0.04\nrecord_period = 0.004\n")
+    rc = main(["simulate", "--backend", "ode", "--out", str(tmp_path / "o"), "--config",
+               str(cfg), "--set", "governor.delay=0.004"])
+    assert rc == 0
+
+
+def test_diverging_vif_run_exits_1_instead_of_writing_nonsense(tmp_path, capsys):
+    # Finite but absurd (the sliders fly far past the outer ring): a diverged run all the same.
+    out = tmp_path / "o"
+    rc = main(["simulate", "--backend", "ode", "--flywheel", "vif", "--out", str(out),
+               "--set", "engine.J_DE=0.001", "--set", "engine.c=1000",
+               "--set", "sim.duration=1", "--set", "governor.sample_period=0.001"])
+    assert rc == 1
+    assert "diverged" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_unstable_run_exits_1_and_writes_nothing(tmp_path, capsys):

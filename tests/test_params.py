@@ -1,6 +1,7 @@
 """Parameters: paper defaults, validation, TOML round trip, overrides."""
 
 import math
+import re
 
 import pytest
 
@@ -74,7 +75,22 @@ def test_parse_override_reads_nan_as_a_number():
     (lambda: from_dict({"spring": {"k_s": 1}}), "spring"),
     (lambda: from_dict({"springs": {"k_s": "stiff"}}), "springs.k_s"),
     (lambda: Params().replace(**{"sim.timestep": 3e-4}), "governor.delay"),
+    (lambda: Params().replace(**{"sim.duration": 0.015}), "sim.duration"),
+    (lambda: Params().replace(**{"sim.duration": 5e-4}), "sim.duration"),
+    (lambda: Params().replace(**{"load.times": [0, 3.0005], "load.torques": [0, 1]}),
+     "load.times[1]"),
+    (lambda: Params().replace(**{"load.times": [0, 3.0, 3.001], "load.torques": [0, 1, 2]}),
+     "load.times[2]"),
+    (lambda: Params().replace(**{"sim.omega0": -5.0}), "sim.omega0"),
+    (lambda: Params().replace(**{"sim.x_tvs0": -0.5}), "sim.x_tvs0"),
+    (lambda: from_dict({"springs": 5}), "springs"),
 ])
 def test_bad_values_name_the_field(make, field):
-    with pytest.raises(ParamError, match=field.replace(".", r"\.")):
+    with pytest.raises(ParamError, match=re.escape(field)):
         make()
+
+
+def test_initial_speed_sentinel_and_start_from_rest():
+    assert Params().omega0 == Params().engine.omega_ref
+    assert Params().replace(**{"sim.omega0": 0.0}).omega0 == 0.0
+    assert Params().replace(**{"sim.omega0": 90.0}).omega0 == 90.0

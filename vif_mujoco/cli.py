@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"vif-mujoco: error: {exc}", file=sys.stderr)
         return 2
     except SimulationError as exc:
-        print(f"vif-mujoco: error: {exc}", file=sys.stderr)
+        print(f"vif-mujoco: error: {exc}; no results were written", file=sys.stderr)
         return 1
 
 

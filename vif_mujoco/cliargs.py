@@ -5,7 +5,17 @@ from __future__ import annotations
 import argparse
 from importlib import resources
 
-from .params import ParamError, Params, from_dict, load_toml, to_dict, with_overrides
+from .params import (
+    ParamError,
+    Params,
+    from_dict,
+    load_toml,
+    merge,
+    nest,
+    parse_override,
+    read_toml,
+    to_dict,
+)
 
 
 def engine_presets() -> list[str]:
@@ -43,30 +53,16 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
 
 
 def params_from_args(args: argparse.Namespace) -> Params:
-    """Build the run's parameters from ``--engine``, ``--config`` and ``--set``."""
-    p = preset_params(args.engine)
+    """Build the run's parameters from ``--engine``, ``--config`` and ``--set``.
+
+    The three are merged key by key, in that order, and validated once, so a combination is
+    judged as a whole (a config's timestep with a ``--set`` delay, say).
+    """
+    data = to_dict(preset_params(args.engine))
     if args.config:
-        over = load_toml(args.config)  # validates the file on its own first
-        raw = _explicit_keys(args.config)
-        p = from_dict(_overlay(to_dict(p), to_dict(over), raw))
-    return with_overrides(p, args.set)
-
-
-def _explicit_keys(path: str) -> dict[str, set[str]]:
-    import tomllib
-    from pathlib import Path
-
-    data = tomllib.loads(Path(path).read_text())
-    return {s: set(v) for s, v in data.items() if isinstance(v, dict)}
-
-
-def _overlay(base: dict, over: dict, keys: dict[str, set[str]]) -> dict:
-    """Overlay only the keys a config file sets explicitly onto the preset."""
-    out = {k: dict(v) for k, v in base.items()}
-    for sec, names in keys.items():
-        for name in names:
-            out[sec][name] = over[sec][name]
-    return out
+        data = merge(data, read_toml(args.config))
+    data = merge(data, nest(dict(parse_override(s) for s in args.set)))
+    return from_dict(data)
 
 
 def add_flywheel_option(parser: argparse.ArgumentParser, allow_both: bool = False) -> None:

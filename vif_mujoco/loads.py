@@ -15,7 +15,8 @@ TIME_SLACK_S = 1e-9
 
 def torque_at(load: Load, t):
     """Load torque [N m] at time(s) ``t`` [s]; a phase includes its start time."""
-    idx = np.searchsorted(np.asarray(load.times), np.asarray(t, dtype=float), side="right") - 1
+    t = np.asarray(t, dtype=float) + TIME_SLACK_S
+    idx = np.searchsorted(np.asarray(load.times), t, side="right") - 1
     out = np.asarray(load.torques)[np.maximum(idx, 0)]
     return float(out) if out.ndim == 0 else out
 

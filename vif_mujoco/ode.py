@@ -30,7 +30,7 @@ from .params import Params
 from .results import Recorder, Result, fail_unstable
 from .springs import natural_length, r_eq
 
-STATE_NAMES = ("theta_rad", "omega_rad_s", "r1_m", "v1_m_s", "r2_m", "v2_m_s", "x_tvs_m",
+ODE_STATE = ("theta_rad", "omega_rad_s", "r1_m", "v1_m_s", "r2_m", "v2_m_s", "x_tvs_m",
                "xdot_tvs_m_s")
 
 
@@ -136,6 +136,6 @@ def simulate_ode(p: Params, flywheel: str = "vif", y0: np.ndarray | None = None)
                             atol=s.atol, args=(T_de, u, T_load_k[k]))
             y = sol.y[:, -1]
             if not (sol.success and np.isfinite(y).all()):
-                state = dict(zip(STATE_NAMES, y.tolist(), strict=True))
+                state = dict(zip(ODE_STATE, y.tolist(), strict=True))
                 fail_unstable("ode", float(sol.t[-1]), state, sol.message)
     return rec.result(p, flywheel, "ode", time.perf_counter() - start)

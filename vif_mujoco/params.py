@@ -194,7 +194,9 @@ class Throttle:
         K_stvs: spindle return-spring stiffness [N/m] (Table 2).
         R_tvs: spindle resistance [N s/m] (Table 2).
         k_G: gain of the speed actuator [-] (Table 2).
-        R_a: line resistance, the actuator's force per unit controller output [N] (Table 2).
+        R_a: line resistance (Table 2: 1 N s/rad). In Eq. 11 ``k_G*u*R_a`` is a force, so with
+            the controller output ``u`` taken as dimensionless, R_a acts as the actuator's force
+            per unit ``k_G*u`` [N]; only the product ``k_G*R_a`` enters the model.
     """
 
     m_tvs: float = 0.5
@@ -255,9 +257,10 @@ class Sim:
             sample periods.
         gravity: gravity in the flywheel's plane (horizontal shaft) [m/s^2]; the paper has
             none, so 0 by default.
-        omega0: initial shaft speed [rad/s]; ``0`` means ``engine.omega_ref``.
+        omega0: initial shaft speed [rad/s]; ``-1`` (default) means ``engine.omega_ref``;
+            ``0`` starts from rest.
         r0: initial slider radius [m]; ``0`` means the equilibrium ``r_eq(omega0)``.
-        x_tvs0: initial throttle displacement [m]; ``-1`` means ``engine.x0``.
+        x_tvs0: initial throttle displacement [m]; ``-1`` (default) means ``engine.x0``.
         rtol: relative tolerance of the analytic reference (solve_ivp) [-].
         atol: absolute tolerance of the analytic reference (solve_ivp) [state units].
         ode_method: solve_ivp method of the analytic reference.
@@ -267,7 +270,7 @@ class Sim:
     timestep: float = 1e-3
     record_period: float = 0.01
     gravity: float = 0.0
-    omega0: float = 0.0
+    omega0: float = -1.0
     r0: float = 0.0
     x_tvs0: float = -1.0
     rtol: float = 1e-9
@@ -278,8 +281,12 @@ class Sim:
         _check(
             "sim", self,
             positive=["duration", "timestep", "record_period", "rtol", "atol"],
-            nonneg=["gravity", "omega0", "r0"],
+            nonneg=["gravity", "r0"],
         )
+        for name in ("omega0", "x_tvs0"):
+            v = getattr(self, name)
+            if v < 0 and v != -1.0:
+                raise ParamError(f"sim.{name} = {v}: must be >= 0, or -1 for the rated value")
         if self.ode_method not in ("RK45", "DOP853", "Radau", "LSODA", "BDF", "RK23"):
             raise ParamError(f"sim.ode_method = {self.ode_method!r}: not a solve_ivp method")
 
@@ -369,6 +376,24 @@ class Params:
                 f"sim.record_period = {self.sim.record_period} s must be a whole number (>= 1) "
                 f"of governor sample periods ({Ts} s)"
             )
+        k = self.sim.duration / self.sim.record_period
+        if abs(k - round(k)) > 1e-6 or round(k) < 1:
+            raise ParamError(
+                f"sim.duration = {self.sim.duration} s must be a whole number (>= 1) of "
+                f"sim.record_period = {self.sim.record_period} s"
+            )
+        for i, t in enumerate(self.load.times):
+            k = t / Ts
+            if abs(k - round(k)) > 1e-6:
+                raise ParamError(
+                    f"load.times[{i}] = {t} s must be a whole number of governor sample periods "
+                    f"({Ts} s): the load is applied at the samples"
+                )
+            if i and t - self.load.times[i - 1] < self.sim.record_period - 1e-12:
+                raise ParamError(
+                    f"load.times[{i}] = {t} s: a load phase must last at least "
+                    f"sim.record_period = {self.sim.record_period} s, to be recorded"
+                )
         if self.sim.r0 > 0 and not (self.flywheel.r_min <= self.sim.r0 <= self.flywheel.r_max):
             raise ParamError(
                 f"sim.r0 = {self.sim.r0}: must lie in [r_min, r_max] = "
@@ -389,7 +414,7 @@ class Params:
     @property
     def omega0(self) -> float:
         """Initial shaft speed [rad/s]."""
-        return self.sim.omega0 or self.engine.omega_ref
+        return self.engine.omega_ref if self.sim.omega0 == -1.0 else self.sim.omega0
 
     @property
     def x_tvs0(self) -> float:
@@ -399,7 +424,7 @@ class Params:
     # --- editing and files ----------------------------------------------------------------------
     def replace(self, **overrides: Any) -> Params:
         """Return a copy with dotted-key overrides, e.g. ``replace(**{"springs.k_s": 6e4})``."""
-        return from_dict(_merge(to_dict(self), _nest(overrides)))
+        return from_dict(merge(to_dict(self), nest(overrides)))
 
     def to_toml(self, path: str | Path | None = None) -> str:
         """Serialise to TOML text; also write it to ``path`` if given."""
@@ -460,8 +485,8 @@ def from_dict(data: dict[str, Any]) -> Params:
     return Params(**sections)
 
 
-def load_toml(path: str | Path) -> Params:
-    """Read parameters from a TOML file; missing sections and keys keep the paper values."""
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file into a nested dict; a missing or malformed file is a ParamError."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -470,13 +495,18 @@ def load_toml(path: str | Path) -> Params:
     except OSError as exc:
         raise ParamError(f"config file {path}: {exc.strerror}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParamError(f"config file {path}: not valid TOML ({exc})") from None
-    return from_dict(data)
 
 
-def _nest(overrides: dict[str, Any]) -> dict[str, dict[str, Any]]:
+def load_toml(path: str | Path) -> Params:
+    """Read parameters from a TOML file; missing sections and keys keep the paper values."""
+    return from_dict(read_toml(path))
+
+
+def nest(overrides: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """``{"springs.k_s": v}`` -> ``{"springs": {"k_s": v}}``; a bare key is an error."""
     nested: dict[str, dict[str, Any]] = {}
     for key, value in overrides.items():
         sname, dot, fname = key.partition(".")
@@ -486,10 +516,14 @@ def _nest(overrides: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return nested
 
 
-def _merge(base: dict[str, dict[str, Any]], over: dict[str, dict[str, Any]]) -> dict:
+def merge(base: dict[str, dict[str, Any]], over: dict[str, Any]) -> dict:
+    """Overlay the keys of ``over`` on ``base`` section by section (validation is from_dict's)."""
     out = {k: dict(v) for k, v in base.items()}
     for sname, sdata in over.items():
-        out.setdefault(sname, {}).update(sdata)
+        if isinstance(sdata, dict) and isinstance(out.get(sname), dict):
+            out[sname].update(sdata)
+        else:
+            out[sname] = sdata
     return out
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +55,6 @@ class Result:
     J_vif_kgm2: np.ndarray
     F_spring_N: np.ndarray
     wall_time_s: float = 0.0
-    extra: dict[str, np.ndarray] = field(default_factory=dict)
 
     def columns(self) -> dict[str, np.ndarray]:
         """The CSV columns by name."""
@@ -72,8 +71,9 @@ class Result:
         t = self.time_s
         out_phases = []
         for t0, t1, torque in loads.phases(self.params.load, float(t[-1])):
-            m = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
-            w = self.omega_rad_s[m]
+            w = self.omega_rad_s[loads.phase_mask(t, t0, t1)]
+            if w.size == 0:  # a phase shorter than the record period has no sample
+                continue
             out_phases.append({
                 "t_start_s": t0, "t_end_s": t1, "T_load_Nm": torque,
                 "omega_min_rad_s": float(w.min()), "omega_max_rad_s": float(w.max()),
@@ -94,10 +94,11 @@ class Result:
 
     def write(self, out_dir: str | Path) -> None:
         """Write ``timeseries.csv`` and ``summary.json`` into ``out_dir``."""
+        summary = json.dumps(self.summary(), indent=2) + "\n"  # may fail: before any file
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         self.to_csv(out_dir / "timeseries.csv")
-        (out_dir / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
+        (out_dir / "summary.json").write_text(summary)
 
 
 class Recorder:
@@ -122,6 +123,7 @@ class Recorder:
         d = self.data[: self.i]
         check_finite(d[:, 0], d[:, 1:5], backend)
         t, w, r1, r2, x, T_de, T_load = d.T
+        check_in_range(p, t, w, r1, r2, backend)
         return Result(
             params=p, flywheel=flywheel, backend=backend, time_s=t, omega_rad_s=w,
             r1_m=r1, r2_m=r2, x_tvs_m=x, T_de_Nm=T_de, T_load_Nm=T_load,
@@ -130,7 +132,7 @@ class Recorder:
         )
 
 
-STATE_NAMES = ("omega_rad_s", "r1_m", "r2_m", "x_tvs_m")
+RECORDED_STATES = ("omega_rad_s", "r1_m", "r2_m", "x_tvs_m")
 
 
 def check_finite(t, states, backend: str) -> None:
@@ -145,8 +147,42 @@ def check_finite(t, states, backend: str) -> None:
     if bad.any():
         i, j = np.argwhere(bad)[0]
         raise SimulationError(
-            f"{backend} simulation went unstable: {STATE_NAMES[j]} = {states[i, j]} at "
-            f"t = {t[i]:.6g} s; nothing was written"
+            f"{backend} simulation went unstable: {RECORDED_STATES[j]} = {states[i, j]} at "
+            f"t = {t[i]:.6g} s"
+        )
+
+
+# A finite run is still a diverged one when the speed leaves [0, RUNAWAY * max(omega_ref,
+# omega0)] (an engine running backwards or at several times its rated speed) or a slider leaves
+# its stops by more than RANGE_SLACK of its travel (the pads hold it within a fraction of a
+# millimetre in any run that is being integrated correctly).
+RUNAWAY = 2.0
+RANGE_SLACK = 0.1
+
+
+def check_in_range(p: Params, t, omega, r1, r2, backend: str) -> None:
+    """Raise :class:`SimulationError` at the first sample outside the model's range.
+
+    Args:
+        p: the run's parameters.
+        t: sample times ``(n,)`` [s].
+        omega: shaft speed ``(n,)`` [rad/s].
+        r1: slider 1 radius ``(n,)`` [m].
+        r2: slider 2 radius ``(n,)`` [m].
+        backend: name for the message.
+    """
+    fw = p.flywheel
+    w_max = RUNAWAY * max(p.engine.omega_ref, p.omega0)
+    slack = RANGE_SLACK * (fw.r_max - fw.r_min)
+    r_lo, r_hi = np.minimum(r1, r2), np.maximum(r1, r2)
+    bad = np.flatnonzero((omega < 0) | (omega > w_max) | (r_lo < fw.r_min - slack)
+                        | (r_hi > fw.r_max + slack))
+    if bad.size:
+        i = int(bad[0])
+        raise SimulationError(
+            f"{backend} simulation diverged: at t = {t[i]:.6g} s omega = {omega[i]:.6g} rad/s "
+            f"(allowed 0-{w_max:g}), r1 = {r1[i]:.6g} m, r2 = {r2[i]:.6g} m (stops "
+            f"{fw.r_min:g}-{fw.r_max:g} m)"
         )
 
 
@@ -162,5 +198,5 @@ def fail_unstable(backend: str, t: float, state: dict[str, float], reason: str =
     bad = [f"{k} = {v}" for k, v in state.items() if not math.isfinite(v)]
     what = ", ".join(bad[:3]) if bad else reason or "integration failed"
     raise SimulationError(
-        f"{backend} simulation went unstable at t = {t:.6g} s: {what}; nothing was written"
+        f"{backend} simulation went unstable at t = {t:.6g} s: {what}"
     )

@@ -20,7 +20,7 @@ def natural_length(p: Params) -> float:
 
 
 def spring_length(p: Params, r):
-    """Length of each spring with the slider centre at radius ``r`` [m] [m]."""
+    """Length of each spring [m] with the slider centre at radius ``r`` [m]."""
     return np.hypot(p.R_i, r)
 
 

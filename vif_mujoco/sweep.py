@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics
+from .backends import FLYWHEELS
 from .cliargs import add_param_options, engine_presets, params_from_args, positive_int
 from .parallel import default_workers, process_pool
 from .params import SECTIONS, ParamError, Params, from_dict, parse_override, to_dict
@@ -47,16 +48,12 @@ from .results import Result, SimulationError
 
 BACKENDS = ("batch", "mujoco", "ode")
 EXECUTORS = ("process", "dask")
-FLYWHEELS = ("vif", "fif")
 # Runs per chunk of the batch backend: large enough that the per-sample Python cost of the
 # vectorised governor is shared by many simulations, small enough to keep every worker busy.
 BATCH_MAX = 256
 # Batch chunks per worker: a few, so that a slow last chunk does not leave cores idle, while
 # each chunk's fixed cost (the governor's Python loop over the samples) stays small.
 CHUNKS_PER_WORKER = 2
-# A finite run whose speed leaves [0, RUNAWAY * omega_ref] has diverged: its metrics would be
-# meaningless, so it is recorded as unstable.
-RUNAWAY = 2.0
 STATUS = ("ok", "invalid", "unstable", "error")
 
 
@@ -165,18 +162,6 @@ def _simulate_one(p: Params, flywheel: str, backend: str) -> Result:
     return simulate(p, flywheel, backend="mujoco" if backend == "batch" else backend)
 
 
-def check_runaway(res: Result) -> None:
-    """Raise SimulationError if the speed left ``[0, RUNAWAY*omega_ref]`` (a diverged run)."""
-    w, w_ref = res.omega_rad_s, res.params.engine.omega_ref
-    bad = np.flatnonzero((w < 0.0) | (w > RUNAWAY * w_ref))
-    if bad.size:
-        i = int(bad[0])
-        raise SimulationError(
-            f"{res.backend} simulation diverged: omega_rad_s = {w[i]:.6g} at t = "
-            f"{res.time_s[i]:.6g} s, outside [0, {RUNAWAY:g}*omega_ref]"
-        )
-
-
 def _failure(index: int, exc: BaseException) -> Outcome:
     if isinstance(exc, ParamError):
         return Outcome(index, "invalid", str(exc))
@@ -188,10 +173,10 @@ def _failure(index: int, exc: BaseException) -> Outcome:
 
 def _finish(index: int, res: Result, keep: bool) -> Outcome:
     try:
-        check_runaway(res)
-    except SimulationError as exc:
+        row = metrics.run_metrics(res)
+    except Exception as exc:  # noqa: BLE001 - a run whose metrics fail fails alone
         return _failure(index, exc)
-    return Outcome(index, "ok", "", metrics.run_metrics(res), res if keep else None)
+    return Outcome(index, "ok", "", row, res if keep else None)
 
 
 def run_chunk(runs: Sequence[RunSpec], backend: str, keep_results: bool = False) -> list[Outcome]:
