@@ -1,7 +1,12 @@
 """Sweep throughput: full Fig. 9 runs (18 s simulated each) per second of wall time.
 
     python benchmarks/bench_sweep.py [--designs 200] [--workers N] [--engine genset]
-        [--timestep SECONDS]
+        [--timestep SECONDS] [--set KEY=VALUE ...]
+
+At 2 ms the default stop pads are too stiff for RK4 (the model rejects them, see
+``model.PAD_STABILITY``); softer pads that pass the cross-check at 2 ms:
+
+    python benchmarks/bench_sweep.py --timestep 0.002 --set stops.K_pad=5e5 --set stops.R_pad=1150
 
 Sweeps ``--designs`` designs (a grid over springs.k_s, friction.C_F and friction.R_sfrtn), each
 with the VIF and the FIF, at the default (cross-check) timestep, through the same code as
@@ -28,8 +33,9 @@ import numpy as np
 
 from vif_mujoco import batch, cliargs, sweep
 from vif_mujoco.batch import physics_model, simulate_batch
-from vif_mujoco.model import build_model
-from vif_mujoco.params import to_dict
+from vif_mujoco.model import build_model, check_pad_stability
+from vif_mujoco.parallel import default_workers
+from vif_mujoco.params import ParamError, to_dict, with_overrides
 from vif_mujoco.sim import simulate_mujoco
 
 TARGET_RUNS_PER_S = 25.0  # issue 5 target on the 2-core machine
@@ -62,16 +68,24 @@ def floor_s(p, flywheel: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=200)
-    ap.add_argument("--workers", type=int, default=sweep.default_workers())
+    ap.add_argument("--workers", type=int, default=default_workers())
     ap.add_argument("--engine", default="genset")
     ap.add_argument("--timestep", type=float, default=None,
                     help="MuJoCo timestep and governor period [s] (default: the preset's, the "
                          "cross-check timestep)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one parameter of the preset (SI units), after --timestep; "
+                         "repeatable, e.g. --set stops.K_pad=5e5 --set stops.R_pad=1150")
     args = ap.parse_args()
 
     p = cliargs.preset_params(args.engine)
     if args.timestep:
         p = p.replace(**{"sim.timestep": args.timestep, "governor.sample_period": 0.0})
+    try:
+        p = with_overrides(p, args.set)
+        check_pad_stability(p)  # else every VIF run would fail, each with this message
+    except ParamError as exc:
+        ap.error(str(exc))
     params = design_grid(args.designs)
     runs = sweep.grid({args.engine: to_dict(p)}, params, ["vif", "fif"])
     n_designs = len(runs) // 2

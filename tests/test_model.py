@@ -7,15 +7,22 @@ import pytest
 from vif_mujoco import inertia, springs
 from vif_mujoco.governor import hold_command
 from vif_mujoco.model import (
+    ACTUATORS,
+    PAD_STABILITY,
     STOP_IMPEDANCE,
+    actuator_ids,
     build_model,
     build_spec,
+    check_pad_stability,
     joint_ids,
     load_spec,
     model_path,
+    pad_rate,
+    set_initial_state,
+    with_stable_timestep,
 )
-from vif_mujoco.ode import Plant
-from vif_mujoco.params import Params
+from vif_mujoco.ode import Plant, initial_state
+from vif_mujoco.params import ParamError, Params
 
 # Mass matrix and formulas are the same sums in double precision, only in another order.
 INERTIA_RTOL = 1e-9
@@ -278,3 +285,129 @@ def test_corotating_camera_turns_with_the_flywheel():
 def test_unknown_flywheel_is_rejected():
     with pytest.raises(ValueError, match="flywheel"):
         build_model(P, "heavy")
+
+
+# --- what the model refuses to build ---------------------------------------------------------
+
+# np.roots and the closed form solve the same quadratic: round-off only.
+ROOT_RTOL = 1e-9
+
+
+@pytest.mark.parametrize("K_pad, R_pad, R_sfrtn", [
+    (2e6, 2300.0, 323.0),    # Table 2 / defaults: underdamped
+    (2e7, 2300.0, 323.0),    # stiffer: underdamped, faster
+    (2e6, 2300.0, 3230.0),   # Fig. 12's largest friction: overdamped
+    (5e5, 1150.0, 323.0),    # the 2 ms pads
+])
+def test_pad_rate_is_the_largest_root_of_the_contact_mode(K_pad, R_pad, R_sfrtn):
+    p = Params().replace(**{"stops.K_pad": K_pad, "stops.R_pad": R_pad,
+                            "friction.R_sfrtn": R_sfrtn})
+    m_s = inertia.slider_mass(p.flywheel)
+    roots = np.roots([m_s, R_pad + R_sfrtn, K_pad])
+    assert pad_rate(p) == pytest.approx(np.abs(roots).max(), rel=ROOT_RTOL)
+
+
+def test_default_pads_are_within_the_rk4_limit():
+    # The default pad mode at 1 ms is 1.22 (NOTES); the 2 ms pads give the same margin.
+    assert pad_rate(P) * P.sim.timestep == pytest.approx(1.2255, abs=1e-3)
+    soft = P.replace(**{"sim.timestep": 2e-3, "stops.K_pad": 5e5, "stops.R_pad": 1150.0})
+    assert pad_rate(soft) * soft.sim.timestep < PAD_STABILITY
+    check_pad_stability(P)
+    check_pad_stability(soft)
+
+
+@pytest.mark.parametrize("over", [
+    {"stops.K_pad": 2e7},                         # 1.4 mm slider error against the ODE
+    {"stops.K_pad": 1e8},
+    {"sim.timestep": 2e-3},                       # default pads at 2 ms: 2.45
+    {"friction.R_sfrtn": 3230.0},                 # overdamped, fast root 3.75
+])
+def test_pads_too_stiff_for_the_timestep_are_refused_by_name(over):
+    p = P.replace(**over)
+    assert pad_rate(p) * p.sim.timestep > PAD_STABILITY
+    with pytest.raises(ParamError) as exc:
+        build_model(p, "vif")
+    for name in ("stops.K_pad", "stops.R_pad", "sim.timestep"):
+        assert name in str(exc.value)
+    # The FIF has no slider joints and so no pad mode: it builds.
+    assert build_model(p, "fif").nv == 2
+
+
+def test_with_stable_timestep_refines_only_mujoco_keeping_the_controller():
+    assert with_stable_timestep(P) is P
+    p = P.replace(**{"friction.R_sfrtn": 3230.0})
+    q = with_stable_timestep(p)
+    assert q.sample_period == p.sample_period  # same governor samples
+    n = q.sample_period / q.sim.timestep
+    assert n == round(n) and n > 1
+    assert pad_rate(q) * q.sim.timestep <= PAD_STABILITY
+    # The coarsest such step: one substep fewer would not pass.
+    assert pad_rate(q) * q.sample_period / (round(n) - 1) > PAD_STABILITY
+    assert build_model(q).opt.timestep == q.sim.timestep
+
+
+# A spindle lighter than MuJoCo's mjMINVAL (1e-15 kg): valid to params.py, not to the compiler.
+FEATHER_SPINDLE = {"throttle.m_tvs": 1e-16}
+
+
+@pytest.mark.parametrize("flywheel", ["vif", "fif"])
+def test_mujoco_compiler_errors_become_one_line_param_errors(flywheel):
+    with pytest.raises(ParamError) as exc:
+        build_model(P.replace(**FEATHER_SPINDLE), flywheel)
+    msg = str(exc.value)
+    assert msg.startswith("MuJoCo cannot build the model from these parameters: ")
+    assert "mjMINVAL" in msg and "\n" not in msg
+    assert exc.value.__cause__ is None and exc.value.__suppress_context__
+
+
+@pytest.mark.parametrize("setting, words", [
+    ("throttle.m_tvs=1e-16", "MuJoCo cannot build the model"),
+    # The review's example: weightless sliders make the pad mode infinitely fast, which the
+    # pad check reports before the compiler would.
+    ("flywheel.rho=1e-9", "stops.K_pad"),
+])
+def test_cli_reports_an_unbuildable_model_as_a_parameter_error(tmp_path, capsys, setting,
+                                                                words):
+    from vif_mujoco import cli
+
+    assert cli.main(["simulate", "--backend", "mujoco", "--out", str(tmp_path),
+                     "--set", setting]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+    assert not list(tmp_path.iterdir())
+
+
+# --- addresses and the initial state ----------------------------------------------------------
+
+def test_actuator_ids_index_ctrl_by_name():
+    m = build_model(P)
+    ids = actuator_ids(m)
+    assert set(ids) == set(ACTUATORS)
+    assert sorted(ids.values()) == list(range(m.nu))
+    for name, i in ids.items():
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name) == i
+
+
+@pytest.mark.parametrize("flywheel", ["vif", "fif"])
+def test_initial_state_reaches_the_joints_of_one_data_and_of_a_batch(flywheel):
+    m = build_model(P, flywheel)
+    ids = joint_ids(m)
+    layout = {"shaft": (0, 1), "throttle": (6, 7)}
+    if flywheel == "vif":
+        layout |= {"slider_1": (2, 3), "slider_2": (4, 5)}
+    assert set(layout) == set(ids)  # every joint of the model is written
+    # One MjData: the analytic initial state with a distinct value in every slot.
+    y0 = initial_state(P, flywheel) + np.arange(8) * 1e-3
+    d = mujoco.MjData(m)
+    set_initial_state(m, d.qpos, d.qvel, y0, flywheel)
+    for name, (iq, iv) in layout.items():
+        assert d.qpos[ids[name][0]] == y0[iq]
+        assert d.qvel[ids[name][1]] == y0[iv]
+    # A batch's (n, nq) and (n, nv) arrays: row j gets run j's state.
+    ys = np.stack([y0 + j for j in range(3)])
+    qpos, qvel = np.zeros((3, m.nq)), np.zeros((3, m.nv))
+    set_initial_state(m, qpos, qvel, ys, flywheel)
+    for j in range(3):
+        for name, (iq, iv) in layout.items():
+            assert qpos[j, ids[name][0]] == ys[j, iq]
+            assert qvel[j, ids[name][1]] == ys[j, iv]

@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from vif_mujoco import inertia, springs
-from vif_mujoco.model import joint_ids
+from vif_mujoco import inertia, loads, springs
+from vif_mujoco.model import joint_ids, with_stable_timestep
 from vif_mujoco.ode import simulate_ode
 from vif_mujoco.params import Params
 from vif_mujoco.results import CSV_COLUMNS, SimulationError
@@ -236,6 +236,49 @@ def test_time_and_sample_count_advance_together():
     sim.advance(25)
     assert sim.k == 25 and sim.t == pytest.approx(25 * SHORT.sample_period)
     assert len(sim.result().time_s) == 3  # samples 0, 10 and 20
+
+
+@pytest.mark.parametrize("t_step", [3.0, 12.0, 15.0])
+def test_sample_time_and_load_now_come_from_the_sample_index(t_step):
+    # At a load step the load applied from the step's sample on is the new phase's, whatever
+    # MuJoCo's accumulated data.time (a sum of timesteps, a few 1e-13 s off) says.
+    p = Params().replace(**{"sim.duration": 16.0})
+    sim = MujocoSim(p, "fif")
+    k = round(t_step / p.sample_period)
+    sim.advance(k)
+    assert sim.k == k and sim.t_sample == k * p.sample_period
+    assert sim.t == pytest.approx(sim.t_sample, abs=1e-9)
+    assert sim.T_load_now == loads.torque_at(p.load, t_step)
+    assert sim.T_load_now != loads.torque_at(p.load, t_step - p.sample_period)  # a real step
+    # The controls MuJoCo holds over the next sample carry exactly that load.
+    sim.advance(1)
+    assert sim.data.ctrl[sim.model.actuator("load_torque").id] == loads.torque_at(p.load, t_step)
+
+
+def test_sample_time_at_the_end_is_the_last_samples():
+    sim = MujocoSim(SHORT, "vif")
+    sim.run()
+    assert sim.done and sim.t_sample == pytest.approx(SHORT.sim.duration, abs=1e-12)
+    assert sim.T_load_now == loads.torque_at(SHORT.load, SHORT.sim.duration)
+
+
+# Fig. 12's largest R_sfrtn makes the pad mode overdamped with a fast root (3.75/ms): the
+# model refuses it at 1 ms, and with_stable_timestep's finer MuJoCo step (the governor's 1 ms
+# samples kept) must then pass the cross-check. 6 s: the first 280 N m step pulls the sliders
+# off the outer stop.
+HEAVY_FRICTION = Params().replace(**{"friction.R_sfrtn": 3230.0, "sim.duration": 6.0,
+                                     "sim.record_period": 1e-3})
+
+
+def test_refined_timestep_for_heavy_slider_friction_matches_the_analytic_model():
+    p = with_stable_timestep(HEAVY_FRICTION)
+    assert p.sim.timestep < HEAVY_FRICTION.sim.timestep
+    assert p.sample_period == HEAVY_FRICTION.sample_period
+    mj, ode = simulate_mujoco(p, "vif"), simulate_ode(p, "vif")
+    np.testing.assert_array_equal(mj.time_s, ode.time_s)
+    assert mj.r1_m.max() > p.flywheel.r_max and mj.r1_m.min() < p.flywheel.r_max - 0.01
+    assert np.max(np.abs(mj.omega_rad_s - ode.omega_rad_s)) < OMEGA_TOL_RAD_S
+    assert np.max(np.abs(mj.r1_m - ode.r1_m)) < RADIUS_TOL_M
 
 
 def test_initial_state_is_the_analytic_models():

@@ -26,7 +26,7 @@ from mujoco import batch as mjbatch
 
 from . import loads
 from .governor import Governor
-from .model import build_spec, joint_ids
+from .model import actuator_ids, build_spec, compile_spec, joint_ids, set_initial_state
 from .ode import initial_state
 from .params import Params
 from .results import Recorder, Result, SimulationError
@@ -54,13 +54,13 @@ def physics_model(p: Params, flywheel: str) -> mujoco.MjModel:
     spec = build_spec(p, flywheel)
     for body in spec.bodies:
         if body.name != "world" and not body.explicitinertial and len(body.geoms):
-            return spec.compile()  # inertia from geoms: keep the full model
+            return compile_spec(spec)  # inertia from geoms: keep the full model
     for geom in list(spec.geoms):
         spec.delete(geom)
     for mesh in list(spec.meshes):
         spec.delete(mesh)
     spec.option.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
-    return spec.compile()
+    return compile_spec(spec)
 
 
 def _timing(p: Params) -> tuple[float, int, int, int, int]:
@@ -132,21 +132,16 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
     b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
     y0 = np.stack([initial_state(p, flywheel) for p in ps])
-    qpos[:, ids["shaft"][0]] = y0[:, 0]
-    qvel[:, iw] = y0[:, 1]
-    qpos[:, ix] = y0[:, 6]
-    qvel[:, ids["throttle"][1]] = y0[:, 7]
+    set_initial_state(m0, qpos, qvel, y0, flywheel)
     vif = flywheel == "vif"
     if vif:
         ir1, ir2 = ids["slider_1"][0], ids["slider_2"][0]
-        for name, (ri, vi) in (("slider_1", (2, 3)), ("slider_2", (4, 5))):
-            qpos[:, ids[name][0]] = y0[:, ri]
-            qvel[:, ids[name][1]] = y0[:, vi]
+    else:  # welded sliders: their radius per run, recorded at every sample
+        r_fixed = np.array([p.flywheel.r_max for p in ps])
     gov.reset(y0[:, 1])
     b.forward()
-    act = m0.actuator
-    u_de, u_load, u_tvs = (act(a).id for a in ("engine_torque", "load_torque",
-                                               "throttle_actuator"))
+    act = actuator_ids(m0)
+    u_de, u_load, u_tvs = act["engine_torque"], act["load_torque"], act["throttle_actuator"]
 
     rec = np.empty((n_rec, 7, n))
     failed: dict[int, str] = {}
@@ -182,7 +177,7 @@ def _run_group(params: list[Params], flywheel: str, nthread: int) -> list[Result
                 if vif:
                     r[2], r[3] = qpos[:, ir1], qpos[:, ir2]
                 else:
-                    r[2] = r[3] = [p.flywheel.r_max for p in ps]
+                    r[2] = r[3] = r_fixed
                 j_rec += 1
                 warned = b.warning[:, bad_warn, 1].sum(axis=1) > 0
                 for j in active[warned[active]]:

@@ -12,10 +12,11 @@ import math
 from importlib import resources
 
 import mujoco
+import numpy as np
 
 from . import inertia
 from .governor import hold_command
-from .params import Params
+from .params import ParamError, Params
 from .springs import natural_length, r_eq
 
 MODEL_FILE = "vif_engine.xml"
@@ -24,6 +25,14 @@ MODEL_FILE = "vif_engine.xml"
 #: d0 = dw = d and solref (-K_pad/m_s, -R_pad/m_s) the limit force is
 #: ``K_pad*p + R_pad*p' + d*(other forces on the slider)`` (models/README.md).
 STOP_IMPEDANCE = 1e-4
+
+#: Largest ``|s|*timestep`` accepted for the pad mode of a slider in contact with a stop, with
+#: ``s`` the root of ``m_s s^2 + (R_pad + R_sfrtn) s + K_pad = 0`` (the larger one in magnitude
+#: when overdamped). RK4's stability boundary is about 2.8 on both the real and the imaginary
+#: axis, but its accuracy is lost well before that (K_pad = 2e7 N/m, 3.9, already gives 1.4 mm
+#: of slider error against the analytic model), so the limit keeps a margin; Table 2 with the
+#: default pads at 1 ms is 1.22.
+PAD_STABILITY = 2.0
 
 #: Square-section tori drawn for hollow parts: resolution and squareness (visual only).
 _RING_RES = {"outer_ring": 96, "inner_ring": 48, "slider": 48}
@@ -65,10 +74,16 @@ def build_spec(params: Params | None = None, flywheel: str = "vif") -> mujoco.Mj
 
     Returns:
         The edited spec, not yet compiled.
+
+    Raises:
+        ParamError: for the VIF, if the stop pads are too stiff for RK4 at ``sim.timestep``
+            (see :func:`check_pad_stability`).
     """
     p = params or Params()
     if flywheel not in ("vif", "fif"):
         raise ValueError(f"flywheel = {flywheel!r}: must be 'vif' or 'fif'")
+    if flywheel == "vif":  # the FIF has no slider joints, so no pad mode
+        check_pad_stability(p)
     spec = load_spec()
     _set_options(spec, p)
     _set_engine(spec, p)
@@ -91,8 +106,82 @@ def build_model(params: Params | None = None, flywheel: str = "vif") -> mujoco.M
 
     Returns:
         The compiled ``mujoco.MjModel``.
+
+    Raises:
+        ParamError: if the parameters give a model MuJoCo cannot integrate or compile.
     """
-    return build_spec(params, flywheel).compile()
+    return compile_spec(build_spec(params, flywheel))
+
+
+def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    """``spec.compile()``, with MuJoCo's compiler errors as a one-line :class:`ParamError`.
+
+    Every value in the spec comes from the parameters, so a model MuJoCo rejects (e.g. a body
+    of almost no mass from ``flywheel.rho = 1e-9``) is a bad parameter set, not a crash.
+    """
+    try:
+        return spec.compile()
+    except ValueError as exc:
+        first = (str(exc).strip().splitlines() or ["(no message)"])[0]
+        first = first.removeprefix("Error: ")
+        raise ParamError(f"MuJoCo cannot build the model from these parameters: {first}") from None
+
+
+def pad_rate(p: Params) -> float:
+    """Magnitude of the pad mode of a slider in contact with a stop [rad/s].
+
+    The root ``s`` of ``m_s s^2 + (R_pad + R_sfrtn) s + K_pad = 0``: ``sqrt(K_pad/m_s)`` if
+    underdamped, else the root of larger magnitude (the one an explicit integrator must
+    resolve). The springs and the centrifugal term are far softer and are left out.
+    """
+    m = inertia.slider_mass(p.flywheel)
+    K = p.stops.K_pad
+    R = p.stops.R_pad + p.friction.R_sfrtn
+    disc = R * R - 4.0 * m * K
+    if disc < 0.0:
+        return math.sqrt(K / m)
+    return (R + math.sqrt(disc)) / (2.0 * m)
+
+
+def with_stable_timestep(p: Params) -> Params:
+    """``p``, or ``p`` with a finer MuJoCo timestep if its pad mode needs one.
+
+    The timestep becomes the governor's sample period divided by the smallest whole number
+    that brings ``pad_rate(p) * timestep`` within :data:`PAD_STABILITY`, and the sample period
+    is pinned, so the controller, its samples and the records are unchanged; only MuJoCo
+    integrates more finely. For sweeps whose values (e.g. Fig. 12's largest ``R_sfrtn``)
+    would otherwise be rejected by :func:`check_pad_stability`.
+    """
+    if pad_rate(p) * p.sim.timestep <= PAD_STABILITY:
+        return p
+    Ts = p.sample_period
+    n = math.ceil(pad_rate(p) * Ts / PAD_STABILITY)
+    return p.replace(**{"sim.timestep": Ts / n, "governor.sample_period": Ts})
+
+
+def check_pad_stability(p: Params) -> None:
+    """Raise :class:`ParamError` if RK4 at ``sim.timestep`` cannot integrate the pad mode.
+
+    The limit is ``pad_rate(p) * sim.timestep <= PAD_STABILITY``.
+    """
+    h = p.sim.timestep
+    rate = pad_rate(p)
+    if rate * h <= PAD_STABILITY:
+        return
+    m = inertia.slider_mass(p.flywheel)
+    R = p.stops.R_pad + p.friction.R_sfrtn
+    hint = f"a sim.timestep <= {PAD_STABILITY / rate:.3g} s"
+    K_max = m * (PAD_STABILITY / h) ** 2  # the underdamped bound, valid if still underdamped
+    if R * R < 4.0 * m * K_max:
+        hint += f" or stops.K_pad <= {K_max:.3g} N/m"
+    else:
+        hint += " or a smaller stops.R_pad"
+    raise ParamError(
+        f"stops.K_pad = {p.stops.K_pad:g} N/m and stops.R_pad = {p.stops.R_pad:g} N s/m are "
+        f"too stiff for sim.timestep = {h:g} s: the pad mode of a slider on a stop "
+        f"({rate:.4g} rad/s with m_s = {m:.4g} kg and R_sfrtn) times the timestep is "
+        f"{rate * h:.3g} > {PAD_STABILITY:g}, beyond what MuJoCo's RK4 integrates accurately; "
+        f"use {hint}")
 
 
 # --- the edits ------------------------------------------------------------------------------
@@ -247,3 +336,25 @@ def joint_ids(model: mujoco.MjModel) -> dict[str, tuple[int, int]]:
 def actuator_ids(model: mujoco.MjModel) -> dict[str, int]:
     """``{actuator name: index into data.ctrl}``."""
     return {name: model.actuator(name).id for name in ACTUATORS}
+
+
+def set_initial_state(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray,
+                      y0: np.ndarray, flywheel: str) -> None:
+    """Write the analytic state ``y0`` into MuJoCo's joint positions and velocities.
+
+    Args:
+        model: the compiled model (for the joint addresses).
+        qpos: ``MjData.qpos`` ``(nq,)`` or a batch's ``(n, nq)`` array; written in place.
+        qvel: ``MjData.qvel`` ``(nv,)`` or a batch's ``(n, nv)`` array; written in place.
+        y0: :func:`vif_mujoco.ode.initial_state` layout ``[theta, omega, r1, v1, r2, v2, x_tvs,
+            v_tvs]``, ``(8,)`` or ``(n, 8)`` matching ``qpos``.
+        flywheel: ``"vif"`` (slider joints written too) or ``"fif"`` (welded sliders).
+    """
+    ids = joint_ids(model)
+    joints = [("shaft", 0, 1), ("throttle", 6, 7)]
+    if flywheel == "vif":
+        joints += [("slider_1", 2, 3), ("slider_2", 4, 5)]
+    for name, iq, iv in joints:
+        qadr, dadr = ids[name]
+        qpos[..., qadr] = y0[..., iq]
+        qvel[..., dadr] = y0[..., iv]

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import loads
 from .governor import Governor
-from .model import build_model, joint_ids
+from .model import actuator_ids, build_model, joint_ids, set_initial_state
 from .ode import initial_state
 from .params import Params
 from .results import Recorder, Result, fail_unstable
@@ -59,30 +59,44 @@ class MujocoSim:
         self._ix = ids["throttle"][0]
         y0 = initial_state(p, flywheel)
         d = self.data
-        d.qpos[ids["shaft"][0]] = y0[0]
-        d.qvel[self._iw] = y0[1]
-        d.qpos[self._ix] = y0[6]
-        d.qvel[ids["throttle"][1]] = y0[7]
+        set_initial_state(self.model, d.qpos, d.qvel, y0, flywheel)
         if flywheel == "vif":
             self._ir1, self._ir2 = ids["slider_1"][0], ids["slider_2"][0]
-            for name, r, v in (("slider_1", y0[2], y0[3]), ("slider_2", y0[4], y0[5])):
-                d.qpos[ids[name][0]] = r
-                d.qvel[ids[name][1]] = v
             self._r_fixed = None
         else:
             self._r_fixed = p.flywheel.r_max
         self.governor.reset(y0[1])
-        act = self.model.actuator
-        self._u_de = act("engine_torque").id
-        self._u_load = act("load_torque").id
-        self._u_tvs = act("throttle_actuator").id
+        act = actuator_ids(self.model)
+        self._u_de = act["engine_torque"]
+        self._u_load = act["load_torque"]
+        self._u_tvs = act["throttle_actuator"]
         mujoco.mj_forward(self.model, d)
         self._wall = time.perf_counter() - start
 
     @property
     def t(self) -> float:
-        """Current simulated time [s]."""
+        """Current simulated time [s], MuJoCo's accumulated ``data.time``.
+
+        A sum of timesteps, so it drifts below ``k*Ts`` by round-off (2.99999999999978 after
+        3000 steps of 1 ms): use :attr:`t_sample` to look anything up by time.
+        """
         return self.data.time
+
+    @property
+    def _k_state(self) -> int:
+        # The sample the state in ``data`` is at: k, except after the scenario's last sample,
+        # which only records (no step follows it).
+        return min(self.k, self.n_samples - 1)
+
+    @property
+    def t_sample(self) -> float:
+        """Time of the state in ``data`` as the sample index gives it, ``k*Ts`` [s]."""
+        return self._k_state * self.Ts
+
+    @property
+    def T_load_now(self) -> float:
+        """Load torque [N m] applied from :attr:`t_sample` on: the sample's, held for ``Ts``."""
+        return self._T_load[self._k_state]
 
     @property
     def done(self) -> bool:
