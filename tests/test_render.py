@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -164,3 +165,76 @@ def test_render_command_rejects_bad_options(tmp_path, capsys, args, word):
     # A later --out replaces the first one (argparse keeps the last).
     assert cli.main(["render", "--out", str(tmp_path / "v.mp4"), *args]) == 2
     assert word in capsys.readouterr().err
+
+
+# A light engine that diverges a few seconds in (the FIF's governor loop is unstable at
+# J_DE = 1 kg m^2): at 5 fps the frames before the failure are already encoded.
+DIVERGING = ["--engine", "genset-light", "--flywheel", "fif", "--set", "engine.J_DE=1.0"]
+
+
+def test_failed_render_leaves_no_file(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo may write MUJOCO_LOG.TXT to the cwd
+    out = tmp_path / "videos" / "diverged.mp4"
+    duration = 8.0
+    status = cli.main(["render", *DIVERGING, "--duration", f"{duration:g}", "--fps", "5",
+                       "--width", "160", "--height", "120", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 1
+    t_fail = float(re.search(r"at t = ([0-9.]+) s", err).group(1))
+    assert t_fail < duration - 1.0  # it failed with frames still to come
+    assert not out.exists()
+    assert not list(out.parent.iterdir())  # nor the partial file under its temporary name
+
+
+def test_overlay_time_and_load_come_from_the_sample_index(fast_params):
+    from vif_mujoco.sim import MujocoSim
+
+    p = fast_params.replace(**{"sim.duration": 1.0})
+    sim = MujocoSim(p, "vif")
+    view = render.FlywheelView(sim, "corotating", 64, 48)
+    try:
+        k = round(0.5 / p.sample_period)  # the 280 N m step of FAST_DROP
+        sim.advance(k)
+        s = view.state()
+    finally:
+        view.close()
+    assert s.t_s == k * p.sample_period
+    assert s.T_load_Nm == 280.0  # the load the simulation applies from this sample on
+    assert s.omega_rad_s == sim.data.qvel[0]
+
+
+def _strip_image(load_times, load_torques):
+    from PIL import Image, ImageDraw
+
+    p = Params().replace(**{"load.times": load_times, "load.torques": load_torques})
+    font = render._font(10)
+    box = (0, 0, 400, 120)
+    strip = render.SpeedStrip(box, 0.0, 2.0, p, ["vif"], font)
+    strip.add(0.0, {"vif": 150.0})
+    img = Image.new("RGB", box[2:])
+    strip.draw(ImageDraw.Draw(img, "RGBA"))
+    return strip, np.asarray(img)
+
+
+def _load_rows(img, x):
+    """Rows of column x [px] drawn in the load band's colour."""
+    return np.flatnonzero((img[:, x] == render.LOAD_FILL).all(axis=1))
+
+
+def test_speed_strip_fills_a_driving_torque_below_the_zero_line():
+    strip, img = _strip_image([0.0, 1.0], [100.0, -50.0])
+    assert strip.load_lo == -50.0 and strip.load_hi == 100.0
+    zero = float(strip.load_y(0.0))
+    px0, _, px1, _ = strip.plot
+    x_pos, x_neg = round(px0 + 0.25 * (px1 - px0)), round(px0 + 0.75 * (px1 - px0))
+    up, down = _load_rows(img, x_pos), _load_rows(img, x_neg)
+    assert len(up) > 10 and len(down) > 5
+    assert up.max() <= zero + 1 and up.min() == pytest.approx(strip.load_y(100.0), abs=1)
+    assert down.min() >= zero - 1 and down.max() == pytest.approx(strip.load_y(-50.0), abs=1)
+    # Twice the torque, twice the height: one linear axis through zero.
+    assert (zero - strip.load_y(100.0)) == pytest.approx(2 * (strip.load_y(-50.0) - zero))
+
+
+def test_speed_strip_of_loads_only_has_its_zero_at_the_bottom():
+    strip, _ = _strip_image([0.0, 1.0], [0.0, 280.0])
+    assert strip.load_lo == 0.0 and strip.load_y(0.0) == strip.plot[3]

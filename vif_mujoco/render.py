@@ -19,35 +19,29 @@ The renderer draws from its own copy of the model and data (state copied in, the
 reflections are switched off there: they cost about 3 times the rest of a software-rendered
 frame and show nothing about the mechanism.
 
-``MUJOCO_GL`` defaults to ``egl`` (headless) here on Linux; it must be set before ``mujoco`` is
-first imported, so import this module first or set the variable yourself.
+``MUJOCO_GL`` must be set before ``mujoco`` is first imported; the package's ``__init__``
+(which always runs before this module) defaults it to ``egl`` on Linux without a display.
 """
 
 from __future__ import annotations
 
-import os
-import sys
+import argparse
+import copy
+import math
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
 
-if sys.platform.startswith("linux"):
-    os.environ.setdefault("MUJOCO_GL", "egl")
+import matplotlib  # only for its bundled DejaVu font
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
 
-import argparse  # noqa: E402
-import copy  # noqa: E402
-import math  # noqa: E402
-import shutil  # noqa: E402
-import time  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import matplotlib  # noqa: E402  (only for its bundled DejaVu font)
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image, ImageDraw, ImageFont  # noqa: E402
-
-from . import inertia, loads  # noqa: E402
-from .params import ParamError, Params  # noqa: E402
-from .progress import Progress  # noqa: E402
-from .results import Result  # noqa: E402
+from . import inertia, loads
+from .params import ParamError, Params
+from .progress import Progress
+from .results import Result
 
 VIEWS = ("corotating", "world")
 FLYWHEEL_CHOICES = ("vif", "fif", "both")
@@ -63,6 +57,8 @@ GRID = (70, 72, 80)
 
 #: Fraction of the frame height given to the speed-trace strip.
 STRIP_FRACTION = 0.25
+#: Fraction of the strip's plot height spanned by the load band (room left for the legend).
+LOAD_HEIGHT = 0.85
 #: The co-rotating camera shows the whole outer ring with this margin [-] (room for the text).
 RING_MARGIN = 1.2
 #: Geom group that no view shows (MjvOption shows groups 0-2 by default).
@@ -194,16 +190,20 @@ class FlywheelView:
                 2.0 * math.atan(need / (distance * min(1.0, aspect))))
 
     def state(self) -> State:
-        """The simulation's state now, for the overlay and the trace."""
+        """The simulation's state now, for the overlay and the trace.
+
+        Time and load come from the sample index (``k*Ts`` and the load the simulation applies
+        from there), not from MuJoCo's accumulated ``data.time``, which runs a little behind
+        ``k*Ts`` and would show the previous phase's load at a load step.
+        """
         sim, d = self.sim, self.sim.data
         p = sim.params
         if self._q_sliders:
             r1, r2 = (float(d.qpos[i]) for i in self._q_sliders)
         else:  # FIF: the sliders are welded at r_max
             r1 = r2 = p.flywheel.r_max
-        t = float(d.time)
-        return State(t, float(d.qvel[self._dof_shaft]), r1, r2,
-                     float(inertia.J_vif(p.flywheel, r1, r2)), loads.torque_at(p.load, t))
+        return State(sim.t_sample, float(d.qvel[self._dof_shaft]), r1, r2,
+                     float(inertia.J_vif(p.flywheel, r1, r2)), float(sim.T_load_now))
 
     def render(self) -> np.ndarray:
         """The current frame of this view, ``(h, w, 3)`` uint8."""
@@ -270,15 +270,17 @@ class SpeedStrip:
         x0, y0, x1, y1 = box
         self.plot = (x0 + int(3.6 * fs), y0 + int(1.5 * fs), x1 - int(0.8 * fs),
                      y1 - int(1.5 * fs))
-        # Load profile as an exact step outline, scaled to the plot height (own axis, 0 at the
-        # bottom): two points at each phase boundary.
+        # Load profile as an exact step outline on its own axis, two points at each phase
+        # boundary, filled from the zero line: up for a load, down for a negative (driving)
+        # torque. The axis spans [min(0, T), max(0, T)] over LOAD_HEIGHT of the plot.
         ts, tq = [], []
         for a, b, torque in loads.phases(p.load, t1):
             if b > t0:
                 ts += [max(a, t0), b]
                 tq += [torque, torque]
         self.load_ts, self.load = np.array(ts), np.array(tq)
-        self.load_max = float(np.max(np.abs(self.load)))
+        self.load_lo = min(0.0, float(self.load.min()))
+        self.load_hi = max(0.0, float(self.load.max()))
 
     def add(self, t: float, omegas: dict[str, float]) -> None:
         """Append one frame's sample [s, rad/s per flywheel]."""
@@ -295,6 +297,12 @@ class SpeedStrip:
         if hi > self.hi:
             self.hi = hi + 0.1 * span
 
+    def load_y(self, torque):
+        """Pixel row of load torque(s) [N m] on the load band's axis."""
+        _, py0, _, py1 = self.plot
+        span = (self.load_hi - self.load_lo) or 1.0
+        return py1 - (np.asarray(torque) - self.load_lo) / span * LOAD_HEIGHT * (py1 - py0)
+
     def _xy(self, t, w):
         px0, py0, px1, py1 = self.plot
         x = px0 + (np.asarray(t) - self.t0) / max(self.t1 - self.t0, 1e-12) * (px1 - px0)
@@ -309,8 +317,9 @@ class SpeedStrip:
         draw.rectangle(self.box, fill=STRIP_BG)
         # Load profile.
         lx = px0 + (self.load_ts - self.t0) / max(self.t1 - self.t0, 1e-12) * (px1 - px0)
-        ly = py1 - np.clip(self.load / (self.load_max or 1.0), 0, 1) * 0.85 * (py1 - py0)
-        poly = [(px0, py1), *zip(lx.tolist(), ly.tolist(), strict=True), (px1, py1)]
+        ly = self.load_y(self.load)
+        zero = float(self.load_y(0.0))
+        poly = [(px0, zero), *zip(lx.tolist(), ly.tolist(), strict=True), (px1, zero)]
         draw.polygon(poly, fill=LOAD_FILL)
         # Speed grid and labels.
         for v in _ticks(self.lo, self.hi, 3):
@@ -345,8 +354,8 @@ class SpeedStrip:
             draw.text((x, y), n.upper(), font=f, fill=TEXT)
             x += draw.textlength(n.upper() + "   ", font=f)
         draw.rectangle([x, y + 0.2 * fs, x + fs, y + 1.0 * fs], fill=LOAD_FILL)
-        draw.text((x + 1.3 * fs, y), f"load T_load (0-{self.load_max:g} N m)", font=f,
-                  fill=TEXT)
+        draw.text((x + 1.3 * fs, y), f"load T_load ({self.load_lo:g} to {self.load_hi:g} N m)",
+                  font=f, fill=TEXT)
 
 
 def overlay_lines(name: str, s: State) -> list[str]:
@@ -470,22 +479,31 @@ def render_video(params: Params | None = None, flywheel: str = "both",
         frames = _frames(sims, views, layout, names, strip, font, speed, times, still,
                          Progress(len(times), "render", unit="frames",
                                   enabled=progress and not still))
-        if still:
-            Image.fromarray(next(frames)).save(out)
-            n_frames = 1
-        else:
-            ensure_ffmpeg()
-            import mediapy
+        # Written under a temporary name beside the target and renamed only once complete, so
+        # a failed render (e.g. a simulation that goes unstable mid-video) leaves no partial
+        # file at ``out``, as its error message says.
+        part = out.with_name(out.stem + ".part" + out.suffix)
+        try:
+            if still:
+                Image.fromarray(next(frames)).save(part, format="PNG")
+                n_frames = 1
+            else:
+                ensure_ffmpeg()
+                import mediapy
 
-            codec = "gif" if out.suffix.lower() == ".gif" else "h264"
-            kwargs = {} if codec == "gif" or crf is None else {"crf": crf}
-            with mediapy.VideoWriter(out, shape=(height, width), fps=fps, codec=codec,
-                                     **kwargs) as writer:
-                for img in frames:
-                    writer.add_image(img)
-            n_frames = len(times)
-        for sim in sims:  # record the last sample at stop, so the Results span the window
-            sim.advance(sim.n_samples - sim.k)
+                codec = "gif" if out.suffix.lower() == ".gif" else "h264"
+                kwargs = {} if codec == "gif" or crf is None else {"crf": crf}
+                with mediapy.VideoWriter(part, shape=(height, width), fps=fps, codec=codec,
+                                         **kwargs) as writer:
+                    for img in frames:
+                        writer.add_image(img)
+                n_frames = len(times)
+            for sim in sims:  # record the last sample at stop, so the Results span the window
+                sim.advance(sim.n_samples - sim.k)
+            part.replace(out)
+        except BaseException:
+            part.unlink(missing_ok=True)
+            raise
     finally:
         for v in views:
             v.close()
