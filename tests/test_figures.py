@@ -151,3 +151,47 @@ def test_figures_can_be_made_from_the_mujoco_backend(tmp_path, short_params):
     ax = figures.fig9(vif, fif)["fig9_b_speed"].axes[0]
     assert len(ax.get_lines()) == 2
     assert "mujoco" in figures.fig9(vif, fif)["fig9_all"].texts[-1].get_text()
+
+
+# A light engine whose FIF governor loop is unstable: it goes non-finite about 5 s in.
+DIVERGING_ENGINE = ["--engine", "genset-light", "--set", "engine.J_DE=1.0"]
+DIVERGING = {"engine.J_DE": 1.0, "sim.duration": 6.0}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_one_failed_run_fails_them_all_naming_it(workers, tmp_path, monkeypatch):
+    from vif_mujoco.cliargs import preset_params
+    from vif_mujoco.results import SimulationError
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo may write MUJOCO_LOG.TXT to the cwd
+    light = preset_params("genset-light").replace(**{"sim.duration": 6.0})
+    jobs = [(light, "fif"), (light.replace(**DIVERGING), "fif")]
+    with pytest.raises(SimulationError, match=r"^the bad one: mujoco simulation"):
+        figures.run_many(jobs, "mujoco", workers=workers, progress=False,
+                         names=["the good one", "the bad one"])
+
+
+def test_figures_command_fails_with_exit_1_when_a_run_diverges(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status = cli.main(["figures", "--out", str(tmp_path / "figs"), "--only", "fig9",
+                       "--backend", "mujoco", "--workers", "2", *DIVERGING_ENGINE,
+                       "--set", "sim.duration=6"])
+    err = capsys.readouterr().err
+    assert status == 1
+    assert "vif-mujoco: error: fig9, " in err and "no results were written" in err
+    assert not list(tmp_path.glob("figs/*.png"))  # no figure with a line missing
+
+
+def test_fig12_largest_friction_gets_a_finer_mujoco_step_and_the_same_controller():
+    from vif_mujoco.model import PAD_STABILITY, pad_rate
+
+    p = Params()
+    values = figures.sweep_values("fig12")
+    jobs = figures.sweep_jobs(p, "fig12", values)
+    for (q, _), v in zip(jobs, values, strict=True):
+        assert q.friction.R_sfrtn == v
+        assert q.sample_period == p.sample_period
+        assert pad_rate(q) * q.sim.timestep <= PAD_STABILITY
+    assert jobs[-1][0].sim.timestep < p.sim.timestep  # 3230 N s/m
+    assert jobs[2][0] == p  # Table 2's 323 N s/m is untouched
+    assert figures.sweep_names("fig12", values)[-1] == "fig12, R_sfrtn = 3230 N s/m"

@@ -192,3 +192,26 @@ def test_linear_stability_limit_matches_simulated_divergence(tmp_path, monkeypat
     # The paper's engine is unstable at its own inertia: no limit exists.
     assert math.isnan(metrics.stability_limit_J_DE(Params()))
     assert np.abs(metrics.closed_loop_eigenvalues(Params())).max() > 1.0
+
+
+def test_integral_squared_error_of_a_ramp():
+    # Error growing linearly, a*t over [0, T]: the integral is a^2 T^3 / 3. The trapezoid rule
+    # over-estimates a convex integrand by T h^2 max|f''| / 12 = T h^2 a^2 / 6.
+    a, T = 2.0, 3.0
+    t = np.round(np.arange(0.0, T + DT / 2, DT), 9)
+    ise = metrics.integral_squared_error(t, W_REF - a * t, W_REF)
+    assert ise == pytest.approx(a**2 * T**3 / 3, abs=T * DT**2 * a**2 / 6 * (1 + 1e-6))
+    assert ise > a**2 * T**3 / 3
+
+
+def test_run_ise_is_the_sum_of_its_phases():
+    # The phases tile the run at sample times, so the trapezoid sums add up exactly; the first
+    # phase runs at the reference speed (error 0).
+    load = ((0, 3, 6), (0, 280, 70))
+    t = np.round(np.arange(0.0, 9.0 + DT / 2, DT), 9)
+    w = np.interp(t, [0, 3, 3.2, 4.2, 6, 6.2, 7.2, 9],
+                  [150, 150, 138, 147, 147, 159, 149, 149])
+    row = metrics.run_metrics(make_result(t, w, load))
+    assert row["step1_ise_rad2_s"] > 0 and row["step2_ise_rad2_s"] > 0
+    assert row["ise_rad2_s"] == pytest.approx(row["step1_ise_rad2_s"] + row["step2_ise_rad2_s"],
+                                              rel=1e-12)

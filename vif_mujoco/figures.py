@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -37,10 +36,11 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .backends import simulate  # noqa: E402
-from .parallel import process_pool  # noqa: E402
-from .params import Params  # noqa: E402
+from .cliargs import positive_int  # noqa: E402
+from .parallel import default_workers, process_pool  # noqa: E402
+from .params import ParamError, Params  # noqa: E402
 from .progress import Progress  # noqa: E402
-from .results import Result  # noqa: E402
+from .results import Result, SimulationError  # noqa: E402
 
 FIGURES = ("fig9", "fig10", "fig11", "fig12")
 
@@ -181,43 +181,80 @@ def _run_one(job: tuple[Params, str, str]) -> Result:
 
 
 def run_many(jobs: Sequence[tuple[Params, str]], backend: str, workers: int | None = None,
-             progress: bool = True, label: str = "figures") -> list[Result]:
+             progress: bool = True, label: str = "figures",
+             names: Sequence[str] | None = None) -> list[Result]:
     """Run several simulations in parallel worker processes, in the order given.
+
+    Every run is needed (a figure with a line missing would mislead), so the first run that
+    fails stops the lot: runs not yet started are cancelled and its error is raised.
 
     Args:
         jobs: ``(params, flywheel)`` pairs.
         backend: ``"mujoco"`` or ``"ode"``.
-        workers: worker processes; ``None``/0 for one per CPU (at most one per job); 1 runs
-            in this process.
+        workers: worker processes; ``None``/0 for one per usable core (at most one per job);
+            1 runs in this process.
         progress: print ``label: i/n runs`` on stderr as runs finish.
         label: prefix of the progress line.
+        names: what each job is, for the error message (default ``"<label> run i of n"``).
 
     Returns:
         The results, ``len(jobs)`` of them, in the order of ``jobs``.
+
+    Raises:
+        SimulationError: a run went unstable; ParamError: a run's parameters are rejected by
+            its backend. The message starts with the run's name.
     """
     full = [(p, fw, backend) for p, fw in jobs]
     n = len(full)
-    workers = min(workers or os.cpu_count() or 1, n) if n else 1
+    names = list(names) if names is not None else [f"{label} run {i + 1} of {n}"
+                                                    for i in range(n)]
+    workers = min(workers or default_workers(), n) if n else 1
     bar = Progress(n, label, enabled=progress)
     if workers <= 1:
         out = []
-        for job in full:
-            out.append(_run_one(job))
+        for i, job in enumerate(full):
+            out.append(_named(names[i], _run_one, job))
             bar.advance()
         return out
     results: list[Result | None] = [None] * n
-    with process_pool(workers) as pool:
+    pool = process_pool(workers)
+    try:
         futures = {pool.submit(_run_one, job): i for i, job in enumerate(full)}
         for fut in concurrent.futures.as_completed(futures):
-            results[futures[fut]] = fut.result()
+            i = futures[fut]
+            results[i] = _named(names[i], fut.result)
             bar.advance()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     return results  # type: ignore[return-value]
 
 
+def _named(name: str, fn, *args):
+    """``fn(*args)``, a run's SimulationError or ParamError re-raised with its name in front."""
+    try:
+        return fn(*args)
+    except (SimulationError, ParamError) as exc:
+        raise type(exc)(f"{name}: {exc}") from exc
+
+
 def sweep_jobs(p: Params, name: str, values: Sequence[float]) -> list[tuple[Params, str]]:
-    """The VIF runs of a sweep figure: ``p`` with the swept key set to each value."""
+    """The VIF runs of a sweep figure: ``p`` with the swept key set to each value.
+
+    A value that makes the slider's pad mode too stiff for MuJoCo's timestep (Fig. 12's
+    largest ``R_sfrtn``) gets a finer timestep, the governor's sample period kept
+    (:func:`vif_mujoco.model.with_stable_timestep`): the same controller and samples.
+    """
+    from .model import with_stable_timestep
+
     key = SWEEPS[name].key
-    return [(p.replace(**{key: float(v)}), "vif") for v in values]
+    return [(with_stable_timestep(p.replace(**{key: float(v)})), "vif") for v in values]
+
+
+def sweep_names(name: str, values: Sequence[float]) -> list[str]:
+    """One name per run of a sweep figure, e.g. ``"fig12, R_sfrtn = 3230 N s/m"``."""
+    s = SWEEPS[name]
+    short = s.key.split(".")[-1]
+    return [f"{name}, {short} = {_format_value(v)} {s.unit}" for v in values]
 
 
 def run_sweep(p: Params, name: str, backend: str, count: int | None = None,
@@ -229,7 +266,8 @@ def run_sweep(p: Params, name: str, backend: str, count: int | None = None,
         ``(values, results)``: the swept values ``(n,)`` and one VIF Result per value.
     """
     values = sweep_values(name, count)
-    return values, run_many(sweep_jobs(p, name, values), backend, workers, progress, name)
+    return values, run_many(sweep_jobs(p, name, values), backend, workers, progress, name,
+                            sweep_names(name, values))
 
 
 # --- drawing ----------------------------------------------------------------------------------
@@ -403,17 +441,20 @@ def make_figures(p: Params, backend: str, out_dir: str | Path | None = None,
     if unknown:
         raise ValueError(f"unknown figures {unknown}; known: {', '.join(FIGURES)}")
     jobs: list[tuple[Params, str]] = []
+    names: list[str] = []
     slices: dict[str, tuple[int, int, np.ndarray | None]] = {}
     for name in only:
         start = len(jobs)
         values = None
         if name == "fig9":
             jobs += [(p, "vif"), (p, "fif")]
+            names += ["fig9, VIF", "fig9, FIF"]
         else:
             values = sweep_values(name, count)
             jobs += sweep_jobs(p, name, values)
+            names += sweep_names(name, values)
         slices[name] = (start, len(jobs), values)
-    results = run_many(jobs, backend, workers, progress)
+    results = run_many(jobs, backend, workers, progress, names=names)
     figs: dict[str, Figure] = {}
     for name, (a, b, values) in slices.items():
         if name == "fig9":
@@ -432,16 +473,6 @@ def _figure_list(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"{text!r}: expected a comma-separated list of {', '.join(FIGURES)}")
     return names
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 1")
-    return v
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -469,10 +500,10 @@ def register(subparsers) -> None:
     add_backend_option(sp)
     sp.add_argument("--only", type=_figure_list, metavar="LIST",
                     help=f"comma-separated subset of {','.join(FIGURES)} (default: all)")
-    sp.add_argument("--count", type=_positive_int, metavar="N",
+    sp.add_argument("--count", type=positive_int, metavar="N",
                     help="swept values per sweep figure, spread over the paper's range "
                          "(default: 5 values including the Table 2 value)")
-    sp.add_argument("--workers", type=_positive_int, metavar="N",
+    sp.add_argument("--workers", type=positive_int, metavar="N",
                     help="parallel simulation processes (default: one per CPU)")
     add_param_options(sp)
     sp.set_defaults(func=_main)

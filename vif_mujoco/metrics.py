@@ -142,7 +142,19 @@ class StepMetrics:
 
 def _window(t: np.ndarray, t_end: float, window_s: float) -> np.ndarray:
     """Boolean mask of samples in ``[t_end - window_s, t_end]``."""
-    return (t >= t_end - window_s - 1e-9) & (t <= t_end + 1e-9)
+    return loads.phase_mask(t, t_end - window_s, t_end)
+
+
+def integral_squared_error(t: np.ndarray, omega: np.ndarray, omega_ref: float) -> float:
+    """``int (omega_ref - omega)^2 dt`` by the trapezoid rule [rad^2/s].
+
+    Args:
+        t: sample times ``(n,)`` [s].
+        omega: speeds ``(n,)`` [rad/s].
+        omega_ref: reference speed [rad/s].
+    """
+    err2 = (omega_ref - omega) ** 2
+    return float(np.sum(0.5 * (err2[1:] + err2[:-1]) * np.diff(t)))
 
 
 def steady_speed(t: np.ndarray, omega: np.ndarray, t_end: float,
@@ -260,7 +272,7 @@ def step_metrics(result: Result, band_pct: float = 2.0,
         w_pre, _ = steady_speed(t, w, t0, min(window_s, t0 - t_prev0))
         win = min(window_s, t1 - t0)
         w_ss, drift = steady_speed(t, w, t1, win)
-        m = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        m = loads.phase_mask(t, t0, t1)
         tp, wp = t[m], w[m]
         dev = wp - w_pre
         k = int(np.argmin(dev)) if kind == "increase" else int(np.argmax(dev))
@@ -269,8 +281,7 @@ def step_metrics(result: Result, band_pct: float = 2.0,
         rec = {c.name: recovery_time(tp, wp, t0, w_ss, drift, 0.005 * c.band_pct * w_ref, win)
                for c in ISO_CLASSES}
         beyond = (w_ss - wp) if kind == "increase" else (wp - w_ss)
-        err2 = (w_ref - wp) ** 2
-        ise = float(np.sum(0.5 * (err2[1:] + err2[:-1]) * np.diff(tp)))
+        ise = integral_squared_error(tp, wp, w_ref)
         e_sl = slider_energy(tp, wp, result.J_vif_kgm2[m])
         j_peak = int(np.argmax(np.abs(e_sl)))
         dev_pct = 100.0 * dev_dir / w_ref
@@ -322,7 +333,6 @@ def run_metrics(result: Result, band_pct: float = 2.0,
     lo = min(ends, key=lambda e: e[0])
     hi = max(ends, key=lambda e: e[0])
     dips = [-s.dev_pct for s in steps if s.kind == "increase"]
-    err2 = (w_ref - w) ** 2
     row.update({
         "iso_class": worst_class([s.iso_class for s in steps]),
         "dev_max_pct": max((abs(s.dev_pct) for s in steps), default=math.nan),
@@ -336,7 +346,7 @@ def run_metrics(result: Result, band_pct: float = 2.0,
         "F_spring_max_N": float(result.F_spring_N.max()),
         "omega_min_rad_s": float(w.min()),
         "omega_max_rad_s": float(w.max()),
-        "ise_rad2_s": float(np.sum(0.5 * (err2[1:] + err2[:-1]) * np.diff(t))),
+        "ise_rad2_s": integral_squared_error(t, w, w_ref),
     })
     return row
 

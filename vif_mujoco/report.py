@@ -29,9 +29,10 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from . import inertia, metrics, springs, sweep  # noqa: E402
-from .cliargs import preset_params  # noqa: E402
-from .params import Params, to_dict  # noqa: E402
+from . import inertia, loads, metrics, springs, sweep  # noqa: E402
+from .cliargs import positive_int, preset_params  # noqa: E402
+from .model import with_stable_timestep  # noqa: E402
+from .params import Params, from_dict, to_dict  # noqa: E402
 from .results import Result  # noqa: E402
 
 ENGINES = ("paper", "genset", "genset-light")
@@ -90,7 +91,16 @@ def plan(quick: bool = False) -> Plan:
     tags: list[tuple] = []
 
     def add(tag, engine, flywheel, values=()):
-        runs.append(sweep.RunSpec(len(runs), engine, flywheel, tuple(values), bases[engine]))
+        values = tuple(values)
+        if flywheel == "vif":
+            # A value whose pad mode is too stiff for the MuJoCo timestep (R_sfrtn = 3230 N s/m)
+            # runs with a finer one, the governor's sample period kept (same controller).
+            p = from_dict(bases[engine]).replace(**dict(values))
+            q = with_stable_timestep(p)
+            if q is not p:
+                values += (("sim.timestep", q.sim.timestep),
+                           ("governor.sample_period", q.governor.sample_period))
+        runs.append(sweep.RunSpec(len(runs), engine, flywheel, values, bases[engine]))
         tags.append(tag)
 
     thin = (lambda v: (v[0], v[-1])) if quick else (lambda v: v)
@@ -111,11 +121,15 @@ def plan(quick: bool = False) -> Plan:
         for s in thin(MASS_SCALES):
             for fw in ("vif", "fif"):
                 # Every part's density scales (so J_vif_min with it) and k_s too: the sliders
-                # leave the outer stop at the same speed, only their mass changes.
+                # leave the outer stop at the same speed, only their mass changes. The stop
+                # pads (a numerical device, not the paper's) scale too, so their penetration
+                # and natural frequency stay those of the steel slider: unscaled, a quarter of
+                # the mass puts the pad mode beyond model.PAD_STABILITY at 1 ms.
                 add(("mass", J, s, fw), "genset", fw, _values(
                     engine__J_DE=J, flywheel__rho=steel.flywheel.rho * s,
                     flywheel__J_vif_min=steel.flywheel.J_vif_min * s,
-                    springs__k_s=steel.springs.k_s * s))
+                    springs__k_s=steel.springs.k_s * s,
+                    stops__K_pad=steel.stops.K_pad * s, stops__R_pad=steel.stops.R_pad * s))
         for k in thin(MAP_K_S):
             for fw in ("vif", "fif"):
                 add(("ks", J, k, fw), "genset", fw, _values(engine__J_DE=J, springs__k_s=k))
@@ -154,7 +168,7 @@ class Done:
 
 def window(res: Result, t0: float, t1: float) -> np.ndarray:
     """Mask of samples with ``t0 <= t <= t1``."""
-    return (res.time_s >= t0 - 1e-9) & (res.time_s <= t1 + 1e-9)
+    return loads.phase_mask(res.time_s, t0, t1)
 
 
 def rel(ours: float, theirs: float) -> float:
@@ -289,9 +303,13 @@ def claims(d: Done, quick: bool) -> list[dict]:
     dr = max(float(np.abs(r.r1_m - base.r1_m).max()) for r in rs)
     dJ = max(float(np.abs(r.J_vif_kgm2 - base.J_vif_kgm2).max()) for r in rs)
     dw2 = max(float(np.abs(r.omega_rad_s - base.omega_rad_s).max()) for r in rs)
+    fine = "".join(f"; R_sfrtn = {v:g} N s/m ran at a {r.params.sim.timestep * 1e3:g} ms MuJoCo "
+                   "timestep (its damped pad mode is too fast for the default)"
+                   for v, r in zip(rv, rs, strict=True) if r.params.sim.timestep < p.sim.timestep)
     claim("R_sfrtn", "R_sfrtn has almost no effect on slider displacement, inertia, speed and "
           "torque (Fig. 12)", "negligible", f"over R_sfrtn = {rv[0]:g}-{rv[-1]:g} N s/m: largest "
-          f"differences r1 {f(dr * 1e3, 3)} mm, J_vif {f(dJ, 3)} kg m^2, speed {f(dw2, 3)} rad/s",
+          f"differences r1 {f(dr * 1e3, 3)} mm, J_vif {f(dJ, 3)} kg m^2, speed {f(dw2, 3)} rad/s"
+          + fine,
           "agrees" if dr < SMALL_R_M and dw2 < SMALL_SPEED_FRAC * w_ref else "does not agree",
           {"values": list(rv), "dr_max_m": dr, "dJ_max_kgm2": dJ, "domega_max_rad_s": dw2})
     return out
@@ -569,8 +587,8 @@ def write_report(out: Path, d: Done, pl: Plan, wall: float, backend: str) -> dic
     m_s0 = inertia.slider_mass(preset_params("genset").flywheel)
     mass_grid = map_rows(d, "mass", mJ, ms)
     ks_grid = map_rows(d, "ks", mJ, ks)
-    figs["mass"] = fig_map(mass_grid, "slider mass $m_s$ [kg] (all parts' density and $k_s$ "
-                           "scaled with it)", lambda s: f"{m_s0 * s:.2g}",
+    figs["mass"] = fig_map(mass_grid, "slider mass $m_s$ [kg] (all parts' density, $k_s$ and "
+                           "the pads scaled with it)", lambda s: f"{m_s0 * s:.2g}",
                            "genset preset: VIF against FIF by slider mass and engine inertia\n"
                            "(cells: ISO class FIF->VIF, boxed: VIF stricter)",
                            "report_when_slider_mass.png", out)
@@ -671,7 +689,9 @@ def write_report(out: Path, d: Done, pl: Plan, wall: float, backend: str) -> dic
     add("")
     add("Every part's density is scaled (so the flywheel's minimum inertia scales with it) and "
         "k_s with it, so that the sliders leave the outer stop at the same speed: only the "
-        "mass moving in and out changes (the FIF, the same flywheel with its sliders fixed, "
+        "mass moving in and out changes (the stop pads' K_pad and R_pad scale too, keeping "
+        "their penetration and the step the integrator needs; the FIF, the same flywheel with "
+        "its sliders fixed, "
         "gets the same extra fixed inertia, so the comparison at each cell stays fair). "
         "Cells: ISO class FIF -> VIF and the reduction of the "
         "largest step deviation; boxed where the VIF meets a stricter class.")
@@ -796,9 +816,10 @@ def register(subparsers) -> None:
                     help=f"runs of {QUICK_S:g} s and thinned sweeps (for tests; a few seconds)")
     sp.add_argument("--backend", choices=sweep.BACKENDS, default="batch",
                     help="simulator (default batch: MuJoCo, many runs stepped together)")
-    sp.add_argument("--workers", type=sweep._positive_int, default=None, metavar="N",
+    sp.add_argument("--workers", type=positive_int, default=None, metavar="N",
                     help="parallel workers (default: all cores)")
-    sp.add_argument("--executor", choices=sweep.EXECUTORS, default="process")
+    sp.add_argument("--executor", choices=sweep.EXECUTORS, default="process",
+                    help="process: a process pool here (default); dask: a Dask cluster")
     sp.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address")
     sp.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     sp.set_defaults(func=_main)
