@@ -126,3 +126,13 @@ def test_unknown_engine_preset_exits_2(tmp_path, capsys):
     assert main(["simulate", "--backend", "ode", "--out", str(tmp_path / "o"),
                  "--engine", "warp-drive"]) == 2
     assert "--engine" in capsys.readouterr().err
+
+
+def test_params_command_writes_a_config_that_reads_back(tmp_path):
+    from vif_mujoco.cliargs import preset_params
+    from vif_mujoco.params import load_toml
+
+    out = tmp_path / "genset.toml"
+    assert main(["params", "--engine", "genset", "--set", "springs.k_s=60000",
+                 "--out", str(out)]) == 0
+    assert load_toml(out) == preset_params("genset").replace(**{"springs.k_s": 60000})

@@ -33,6 +33,16 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _params(args: argparse.Namespace) -> int:
+    p = params_from_args(args)
+    if args.out:
+        p.to_toml(args.out)
+        print(f"wrote {args.out}")
+    else:
+        print(p.to_toml(), end="")
+    return 0
+
+
 def format_summary(s: dict) -> str:
     """Short human-readable summary of :meth:`Result.summary`."""
     lines = [f"{s['flywheel'].upper()} ({s['backend']}), {s['duration_s']:.3g} s simulated "
@@ -63,6 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", required=True, metavar="DIR", help="output directory")
     add_param_options(sp)
     sp.set_defaults(func=_simulate)
+    pp = sub.add_parser("params", help="print the effective parameters as TOML (a config to edit)",
+                        description="Print every parameter (SI units) after --engine, --config "
+                                    "and --set, as a TOML file that --config reads back.")
+    pp.add_argument("--out", metavar="FILE.toml", help="write to this file instead of stdout")
+    add_param_options(pp)
+    pp.set_defaults(func=_params)
     for name in COMMAND_MODULES:
         if importlib.util.find_spec(f"vif_mujoco.{name}") is not None:
             importlib.import_module(f"vif_mujoco.{name}").register(sub)
