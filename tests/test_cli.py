@@ -10,6 +10,9 @@ from vif_mujoco.cli import main
 from vif_mujoco.results import CSV_COLUMNS
 
 SHORT = ["--set", "sim.duration=0.2", "--set", "governor.sample_period=0.001"]
+# A tiny engine with a huge speed feedback: it runs away within a second.
+RUNAWAY = ["--set", "engine.J_DE=0.001", "--set", "engine.c=1000",
+           "--set", "sim.duration=1", "--set", "governor.sample_period=0.001"]
 
 
 def test_simulate_writes_csv_and_summary(tmp_path, capsys):
@@ -105,8 +108,7 @@ def test_diverging_vif_run_exits_1_instead_of_writing_nonsense(tmp_path, capsys)
     # Finite but absurd (the sliders fly far past the outer ring): a diverged run all the same.
     out = tmp_path / "o"
     rc = main(["simulate", "--backend", "ode", "--flywheel", "vif", "--out", str(out),
-               "--set", "engine.J_DE=0.001", "--set", "engine.c=1000",
-               "--set", "sim.duration=1", "--set", "governor.sample_period=0.001"])
+               *RUNAWAY])
     assert rc == 1
     assert "diverged" in capsys.readouterr().err
     assert not out.exists()
@@ -115,8 +117,7 @@ def test_diverging_vif_run_exits_1_instead_of_writing_nonsense(tmp_path, capsys)
 def test_unstable_run_exits_1_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "o"
     rc = main(["simulate", "--backend", "ode", "--flywheel", "fif", "--out", str(out),
-               "--set", "engine.J_DE=0.001", "--set", "engine.c=1000",
-               "--set", "sim.duration=1", "--set", "governor.sample_period=0.001"])
+               *RUNAWAY])
     assert rc == 1
     assert "went unstable at t =" in capsys.readouterr().err
     assert not out.exists()
