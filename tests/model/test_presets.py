@@ -7,20 +7,19 @@ is checked on the file's text.
 """
 
 import math
-import re
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from vif_mujoco.model import inertia, springs
+from vif_mujoco.model import inertia, provenance, springs
 from vif_mujoco.model.params import ORDER_STEP_LIMIT, to_dict
 from vif_mujoco.model.presets import engine_presets, preset_params, preset_text
 from vif_mujoco.studies import campbell, control
 from vif_mujoco.studies.campbell_formulas import torsional_frequency
 
 NAME = "genset-44kw"
-TAGS = ("SOURCED", "DERIVED", "ASSUMPTION")
+TAGS = provenance.TAGS
 SOURCES_PAGE = Path(__file__).resolve().parents[2] / "docs" / "genset-sources.md"
 RPM = math.pi / 30.0  # rad/s per rpm
 
@@ -68,68 +67,10 @@ def omega_rated():
 # --- the file and its provenance ---------------------------------------------------------
 
 
-def _keys(text: str) -> list[tuple[str, str, str]]:
-    """``(section, key, comment)`` for every ``key = value`` line; the comment is the line's
-    own ``#`` part and the comment block directly above it."""
-    out, section, above = [], None, []
-    for line in text.splitlines():
-        stripped = line.strip()
-        if stripped.startswith("#"):
-            above.append(stripped)
-            continue
-        m_sec = re.fullmatch(r"\[(\w+)\]", stripped)
-        m_key = re.match(r"(\w+)\s*=", stripped)
-        if m_sec:
-            section = m_sec.group(1)
-        elif m_key and section:
-            inline = line.split("#", 1)[1] if "#" in line else ""
-            out.append((section, m_key.group(1), " ".join([*above, inline])))
-        above = []
-    return out
-
-
-def _header_paragraphs(text: str) -> list[str]:
-    """The header's paragraphs (comment blocks between ``#`` lines) after its first, which
-    defines the three tags and so would cover anything named in it."""
-    head = text.split("\n[", 1)[0]
-    paras, cur = [], []
-    for line in head.splitlines():
-        if line.strip() in ("#", ""):
-            if cur:
-                paras.append(" ".join(cur))
-            cur = []
-        else:
-            cur.append(line.lstrip("#").strip())
-    if cur:
-        paras.append(" ".join(cur))
-    return paras[1:]
-
-
-def _mentions(passage: str, section: str, key: str) -> bool:
-    """Whether ``passage`` names ``key``: as ``section.key``, as ``key =`` (an assignment), or,
-    for a name with an underscore (which no English word has), on its own."""
-    k = re.escape(key)
-    patterns = [rf"(?<![\w.]){re.escape(section)}\.{k}(?!\w)", rf"(?<![\w.]){k}\s*="]
-    if "_" in key:
-        patterns.append(rf"(?<![\w.]){k}(?!\w)")
-    return any(re.search(pat, passage) for pat in patterns)
-
-
-def _uncovered(text: str) -> list[str]:
-    """Keys set in ``text`` that no tagged passage names (see the module docstring)."""
-    tagged = [para for para in _header_paragraphs(text) if any(t in para for t in TAGS)]
-    missing = []
-    for section, key, comment in _keys(text):
-        near = any(t in comment for t in TAGS) and _mentions(comment, section, key)
-        if not near and not any(_mentions(para, section, key) for para in tagged):
-            missing.append(f"{section}.{key}")
-    return missing
-
-
 def test_the_preset_is_listed_and_every_key_reaches_the_parameters(p, text):
     assert NAME in engine_presets()
     data, params = tomllib.loads(text), to_dict(p)
-    assert len(_keys(text)) == sum(len(v) for v in data.values()) > 30
+    assert len(provenance.keys(text)) == sum(len(v) for v in data.values()) > 30
     for section, values in data.items():
         for key, value in values.items():
             got = params[section][key]
@@ -137,26 +78,27 @@ def test_the_preset_is_listed_and_every_key_reaches_the_parameters(p, text):
 
 
 def test_every_key_is_named_beside_its_provenance(text):
-    assert _uncovered(text) == []
+    assert provenance.unexplained(text) == []
 
 
 def test_the_provenance_rule_can_fail(text):
     # A key nobody explains, and a paragraph that loses its tags, are both caught.
     extra = text.replace("[engine]\n", "[engine]\nT_max = 400.0\n", 1)
-    assert _uncovered(extra) == ["engine.T_max"]
+    assert provenance.unexplained(extra) == ["engine.T_max"]
     start = text.index("# Governor.")
     end = text.index("\n#\n", start)
     para = text[start:end]
     for tag in TAGS:
         para = para.replace(tag, "noted")
     untagged = text[:start] + para + text[end:]
-    assert {"governor.Kp", "governor.Ki", "governor.Kd", "governor.sample_period",
-            "throttle.K_stvs", "throttle.R_tvs", "throttle.k_G"} <= set(_uncovered(untagged))
+    expected = {"governor.Kp", "governor.Ki", "governor.Kd", "governor.sample_period",
+                "throttle.K_stvs", "throttle.R_tvs", "throttle.k_G"}
+    assert expected <= set(provenance.unexplained(untagged))
 
 
 def test_the_sources_page_names_every_key(text):
     page = SOURCES_PAGE.read_text()
-    missing = [f"{s}.{k}" for s, k, _ in _keys(text) if f"`{s}.{k}`" not in page]
+    missing = [f"{s}.{k}" for s, k, _ in provenance.keys(text) if f"`{s}.{k}`" not in page]
     assert missing == []
 
 

@@ -1,0 +1,124 @@
+"""Where a preset's numbers come from, read off its TOML comments.
+
+A data-based preset (``genset-44kw``) says for every key it sets where the value comes from:
+a header paragraph, or a comment beside the key, names the key and carries one of
+:data:`TAGS` -- SOURCED (a document, listed with its link in docs/genset-sources.md), DERIVED
+(a formula from sourced numbers) or ASSUMPTION (ours, with the reason). This module finds, for
+each key, the passage that explains it, so that the report can table the preset with its
+provenance and the tests can hold every preset to the rule.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from .presets import preset_text
+
+#: The provenance tags.
+TAGS = ("SOURCED", "DERIVED", "ASSUMPTION")
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Where one key's value comes from.
+
+    Attributes:
+        key: ``section.key``.
+        topic: the header paragraph's title (its first words, up to the first full stop), or
+            ``"comment"`` for a comment beside the key.
+        tags: the tags of that passage, in :data:`TAGS` order.
+        text: the passage.
+    """
+
+    key: str
+    topic: str
+    tags: tuple[str, ...]
+    text: str
+
+
+def keys(text: str) -> list[tuple[str, str, str]]:
+    """``(section, key, comment)`` for every ``key = value`` line of a TOML text.
+
+    The comment is the line's own ``#`` part and the comment block directly above it.
+    """
+    out, section, above = [], None, []
+    for line in text.splitlines():
+        stripped = line.strip()
+        if stripped.startswith("#"):
+            above.append(stripped)
+            continue
+        m_sec = re.fullmatch(r"\[(\w+)\]", stripped)
+        m_key = re.match(r"(\w+)\s*=", stripped)
+        if m_sec:
+            section = m_sec.group(1)
+        elif m_key and section:
+            inline = line.split("#", 1)[1] if "#" in line else ""
+            out.append((section, m_key.group(1), " ".join([*above, inline])))
+        above = []
+    return out
+
+
+def header_paragraphs(text: str) -> list[str]:
+    """The header's paragraphs (comment blocks between ``#`` lines) after its first.
+
+    The first paragraph defines the tags and so would cover anything named in it.
+    """
+    head = text.split("\n[", 1)[0]
+    paras, cur = [], []
+    for line in head.splitlines():
+        if line.strip() in ("#", ""):
+            if cur:
+                paras.append(" ".join(cur))
+            cur = []
+        else:
+            cur.append(line.lstrip("#").strip())
+    if cur:
+        paras.append(" ".join(cur))
+    return paras[1:]
+
+
+def mentions(passage: str, section: str, key: str) -> bool:
+    """Whether ``passage`` names ``key``.
+
+    A key is named as ``section.key``, as ``key =`` (an assignment), or, for a name with an
+    underscore (which no English word has), on its own.
+    """
+    k = re.escape(key)
+    patterns = [rf"(?<![\w.]){re.escape(section)}\.{k}(?!\w)", rf"(?<![\w.]){k}\s*="]
+    if "_" in key:
+        patterns.append(rf"(?<![\w.]){k}(?!\w)")
+    return any(re.search(pat, passage) for pat in patterns)
+
+
+def _tags(passage: str) -> tuple[str, ...]:
+    return tuple(t for t in TAGS if t in passage)
+
+
+def of_text(text: str) -> dict[str, Provenance | None]:
+    """Every key set in a preset's TOML text and its :class:`Provenance` (None: unexplained).
+
+    A comment beside the key that names it and carries a tag comes first; otherwise the first
+    tagged header paragraph that names it.
+    """
+    tagged = [p for p in header_paragraphs(text) if _tags(p)]
+    out: dict[str, Provenance | None] = {}
+    for section, key, comment in keys(text):
+        name = f"{section}.{key}"
+        if _tags(comment) and mentions(comment, section, key):
+            out[name] = Provenance(name, "comment", _tags(comment), comment)
+            continue
+        para = next((p for p in tagged if mentions(p, section, key)), None)
+        out[name] = (None if para is None else
+                     Provenance(name, para.split(".", 1)[0].strip(), _tags(para), para))
+    return out
+
+
+def of_preset(name: str) -> dict[str, Provenance | None]:
+    """:func:`of_text` of a shipped preset."""
+    return of_text(preset_text(name))
+
+
+def unexplained(text: str) -> list[str]:
+    """The keys of a preset's TOML text that no tagged passage names."""
+    return [k for k, v in of_text(text).items() if v is None]
