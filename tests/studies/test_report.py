@@ -16,7 +16,8 @@ from vif_mujoco.studies.report import plan
 # Claims the report must check, by key (the issue's list).
 REQUIRED = {"J_vif_range", "x_s_at_23", "x_s_at_144", "F_spring_max", "noload_speed",
             "speed_variation", "C_F_speed", "C_F_T_DE", "C_F_x_s", "C_F_J", "k_s_speed",
-            "k_s_x_s", "R_sfrtn"}
+            "k_s_x_s", "R_sfrtn", "recovery_time", "smaller_lighter", "J_vif_over_load",
+            "k_s_significant"}
 NUMBER = re.compile(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?")
 # Independent recomputations agree to round-off; the report prints 4-5 digits.
 REL_TOL = 1e-9
@@ -26,11 +27,11 @@ def test_report_writes_markdown_figures_and_claims(quick_report):
     out, res = quick_report
     text = (out / "REPORT.md").read_text()
     for section in ("## 1. The paper's claims", "## 4. VIF against FIF on every Fig. 9 load step",
-                    "## 5. When the VIF helps", "## 6. Conclusions"):
+                    "## 5. When the VIF helps", "## 6. A real genset", "## 7. Conclusions"):
         assert section in text
     for engine in plan.ENGINES:
         assert f"### `{engine}`" in text
-    assert len(res.figures) == 4
+    assert len(res.figures) == 10
     for name in res.figures.values():
         png = out / name
         assert png.stat().st_size > 20_000, name  # a real plot, not an empty canvas
@@ -64,6 +65,20 @@ def test_claim_numbers_match_independent_computations(quick_report):
         r = brentq(lambda r, w=w: m_s * w**2 * r - springs.radial_force(p, r),
                    fw.r_min + 1e-9, fw.r_max)
         assert c[f"x_s_at_{w:g}"]["r_eq_m"] == pytest.approx(r, rel=1e-9)
+    # Fig. 9e's 4930 N as the two springs' radial pull, by hand (tension times r/L, twice), and
+    # the speed whose equilibrium that radius is, through the closed-form r_eq.
+    f = c["F_spring_max"]
+    r = f["r_at_4930_N_m"]
+    L, L0 = np.hypot(p.R_i, r), np.hypot(p.R_i, fw.r_min)
+    assert 2 * p.springs.k_s * (L - L0) * r / L == pytest.approx(4930.0, rel=REL_TOL)
+    assert springs.r_eq(p, f["omega_eq_at_4930_N_rad_s"]) == pytest.approx(r, rel=1e-9)
+    # The steel rim of the VIF's maximum inertia, by hand: an annulus of the VIF's outer radius
+    # and width, J = rho pi b (R^4 - R_i^4)/2.
+    k = fw.rho * np.pi * fw.b
+    R_in = (fw.R_oro**4 - 2 * J_max / k) ** 0.25
+    m = c["smaller_lighter"]
+    assert m["rim_same_J_kg"] == pytest.approx(k * (fw.R_oro**2 - R_in**2), rel=REL_TOL)
+    assert m["ring_limit_kg"] == pytest.approx(J_max / fw.R_oro**2, rel=REL_TOL)
     # The no-load speeds: a fresh single-run MuJoCo simulation with the report's settings.
     q = p.replace(**{"sim.duration": 3.0, "sim.record_period": plan.RECORD_PERIOD_S})
     for fw_name in ("vif", "fif"):

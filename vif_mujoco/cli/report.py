@@ -28,6 +28,10 @@ def run(args: argparse.Namespace) -> int:
     from ..studies.report import REPORT_FILES, REPORT_MARKERS, make_report
 
     start = time.perf_counter()
+    if args.load_profile:  # a malformed profile: exit 2 naming its line, before any work
+        from ..model.profile_files import read_profile
+
+        read_profile(args.load_profile)
     # The directory policy before any work (a Dask cluster is work); make_report applies it.
     prepare_study_dir(args.out, what="report", markers=REPORT_MARKERS, files=REPORT_FILES,
                       resume=args.resume, overwrite=args.overwrite, dry_run=True)
@@ -36,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         findings = make_report(args.out, quick=args.quick, backend=args.backend,
                                workers=workers, executor=ex, progress=not args.no_progress,
                                verify_count=args.verify, resume=args.resume,
-                               overwrite=args.overwrite)
+                               overwrite=args.overwrite, load_profile=args.load_profile)
     print(f"wrote {Path(args.out) / 'REPORT.md'} ({len(findings.claims)} claims, "
           f"{len(findings.figures)} figures) in {time.perf_counter() - start:.1f} s")
     return 0
@@ -50,6 +54,10 @@ def register(sub) -> None:
     sp.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sp.add_argument("--quick", action="store_true",
                     help=f"runs of {QUICK_S:g} s and thinned sweeps (for tests; a few seconds)")
+    sp.add_argument("--load-profile", metavar="FILE.csv",
+                    help="a measured load profile (time_s,T_load_Nm; linear between points, a "
+                         "repeated time a step) to run genset-44kw under too, VIF against FIF, "
+                         "in a section of its own")
     add_study_backend_options(sp)
     add_study_options(sp, "report", "report")
     add_parallel_options(sp)

@@ -27,6 +27,13 @@ DEFAULT_COUNT = 2
 #: Metrics whose extreme designs are always verified: the largest speed deviation on any
 #: step (the hardest transient) and the deepest slider travel (most time near the stops).
 EXTREMES = (("dev_max_pct", max), ("r1_min_m", min))
+#: A run whose sliders begin more contacts with the stops than this is chattering on a stop,
+#: and is not picked: each impact's onset depends on where a step falls, so round-off sets
+#: the trajectory, and two correct integrators part exponentially (measured on a genset-44kw
+#: start-up design with 62 impacts: 2e-8 m apart at 3.0 s, 7e-6 m at 3.2 s, 1.3e-4 m at
+#: 3.8 s). Sample-for-sample comparison cannot judge such a run; the pad law it exercises is
+#: the one the picked runs with a few impacts verify.
+CHATTER_IMPACTS = 10
 
 
 @dataclass(frozen=True)
@@ -56,10 +63,12 @@ def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[t
     """The designs to verify: ``count`` spread evenly over the study, plus the extremes.
 
     Spread designs are taken at evenly spaced positions among the successful runs (a failed run
-    has nothing to compare); the extremes are the successful runs with the largest or
-    smallest value of each metric of :data:`EXTREMES`. Each design appears once.
+    has nothing to compare) that do not chatter on a stop (:data:`CHATTER_IMPACTS`); the
+    extremes are those runs with the largest or smallest value of each metric of
+    :data:`EXTREMES`. Each design appears once.
     """
-    ok = [(j, o) for j, o in zip(jobs, outcomes, strict=True) if o.status == "ok"]
+    ok = [(j, o) for j, o in zip(jobs, outcomes, strict=True) if o.status == "ok"
+          and not o.metrics.get("stop_impacts", 0.0) > CHATTER_IMPACTS]
     chosen: dict[int, tuple[Job, str]] = {}
     if count > 0 and ok:
         for pos in np.unique(np.linspace(0, len(ok) - 1, min(count, len(ok))).round()):

@@ -5,10 +5,13 @@
 ``DIR/REPORT.md`` with its figures (``DIR/report_*.png``), the numbers behind the claims
 (``DIR/claims.json``) and every run's metrics (``DIR/runs.csv``). Every number in the report is
 computed in that run; nothing is typed in but the paper's own values, which are quoted as such.
-``quick`` shortens the runs to 6 s (the first load step only) and thins the sweeps, for tests.
+``quick`` shortens the paper's runs to 6 s (the first load step only) and thins the sweeps and
+the genset's design grid, for tests.
 
 The parts: :mod:`.plan` (the runs), :mod:`.claims` (one function per claim of the paper),
-:mod:`.analysis` (the tables as data), :mod:`.plots` (figures), :mod:`.markdown` (the text).
+:mod:`.analysis` (the tables as data), :mod:`.plots` (figures), :mod:`.markdown` (the text);
+the real genset's study in :mod:`.genset` (runs and data), :mod:`.genset_plots` and
+:mod:`.genset_text`.
 """
 
 from __future__ import annotations
@@ -21,10 +24,11 @@ from pathlib import Path
 from ...errors import Interrupted, LostRunsError
 from ...outputs import Staging, prepare_study_dir
 from .. import verify
+from ..design import evaluate
 from ..journal import Journal, identity
 from ..runner import run_jobs
 from ..sweep import write_csv
-from . import analysis, plots
+from . import analysis, genset, genset_plots, plots
 from .claims import paper_claims
 from .markdown import Findings, render_report
 from .plan import SERIES_KINDS, Plan, Runs, build_plan
@@ -43,8 +47,8 @@ REPORT_MARKERS = ("REPORT.md", "runs.csv", JOURNAL)
 
 def make_report(out: str | Path, *, quick: bool = False, backend: str = "compiled",
                 workers: int | None = None, executor=None, progress: bool = True,
-                verify_count: int = 0, resume: bool = False,
-                overwrite: bool = False) -> Findings:
+                verify_count: int = 0, resume: bool = False, overwrite: bool = False,
+                load_profile: str | Path | None = None) -> Findings:
     """Run the report's simulations and write ``out/REPORT.md``, figures, claims and runs.
 
     Every finished run goes to the journal ``out/runs.journal.jsonl`` at once (the plotted
@@ -64,6 +68,8 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
             ``out/verify.json`` and stated in the report.
         resume: finish the report in ``out`` (same ``quick`` and ``backend``).
         overwrite: replace a report in ``out`` (its files only) instead of refusing.
+        load_profile: a measured load profile (``time_s,T_load_Nm`` CSV, or TOML) to run the
+            genset under too (a section of its own).
 
     Returns:
         The :class:`Findings` the report was written from.
@@ -76,13 +82,14 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
         VerificationError: if a verified design disagrees with MuJoCo (after writing).
     """
     out = Path(out)
+    plan = build_plan(quick, load_profile)  # a bad profile fails here, before any work
     resuming = prepare_study_dir(out, what="report", markers=REPORT_MARKERS,
                                  files=REPORT_FILES, dirs=(RESULTS_DIR,), resume=resume,
                                  overwrite=overwrite)
-    plan = build_plan(quick)
     start = time.perf_counter()
+    about = {"quick": quick, "backend": backend, "load_profile": plan.load_profile}
     journal = Journal(out / JOURNAL, identity(plan.jobs, backend=backend, quick=quick),
-                      about={"quick": quick, "backend": backend}, jobs=plan.jobs,
+                      about=about, jobs=plan.jobs,
                       results_dir=out / RESULTS_DIR, resume=resuming, what="report")
 
     def write_runs() -> None:
@@ -115,8 +122,14 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
     runs = Runs(plan, outcomes)
     checks = []
     if backend == "compiled" and verify_count > 0:
-        checks = verify.verify(verify.pick(plan.jobs, outcomes, verify_count), workers=workers,
-                               executor=executor)
+        chosen = verify.pick(plan.jobs, outcomes, verify_count)
+        # The genset's physics (pulses, torque build-up, coupling) is verified too: its VIF
+        # through the load steps, where the sliders move most.
+        g_job = plan.jobs[plan.tags.index((genset.KIND, "acceptance", "vif"))]
+        if outcomes[g_job.index].status == "ok" and all(j.index != g_job.index
+                                                        for j, _ in chosen):
+            chosen.append((g_job, f"{genset.ENGINE} load acceptance"))
+        checks = verify.verify(chosen, workers=workers, executor=executor)
     with Staging(out) as st:
         if checks:
             st.write_text("verify.json", json.dumps(verify.summary(checks), indent=2) + "\n")
@@ -127,8 +140,13 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
         space = analysis.design_space(runs, plan)
         figures["design"] = plots.design_space(space, st)
         claims = paper_claims(runs, plan)
+        gd = plan.genset_design
+        exploration = evaluate(gd, [outcomes[j.index] for j in gd.jobs])
+        g = genset.study(runs, exploration, profile_load=(
+            genset.profile_params(plan.load_profile).load if plan.load_profile else None))
+        figures.update(genset_plots.all_figures(runs, g, st))
         findings = Findings(runs, plan, claims, jde, space, figures,
-                            time.perf_counter() - start, backend, checks)
+                            time.perf_counter() - start, backend, checks, g)
         st.write_text("REPORT.md", render_report(findings))
         st.write_text("claims.json", json.dumps([c.as_dict() for c in claims], indent=2) + "\n")
     verify.raise_if_failed(checks)

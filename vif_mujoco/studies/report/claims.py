@@ -1,4 +1,7 @@
-"""The paper's claims, one function each, judged against the paper preset's runs.
+"""The paper's claims, one function each, judged against the report's runs.
+
+Most are judged on the paper preset; where the paper's engine cannot answer (it does not carry
+its load) also on ``genset`` or ``genset-44kw``, and the verdict says which.
 
 Each function takes the :class:`ClaimContext` (the report's runs and plan) and returns a
 :class:`Claim`: the claim as the paper states it, the paper's value, ours, a verdict and the
@@ -12,12 +15,15 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ...backends.results import Result
 from ...model import inertia, loads, springs
 from ...model.params import Params
 from ...model.presets import preset_params
+from . import genset
 from .plan import Plan, Runs
+from .text import fmt
 
 # The paper's numbers are read off its plots or given to two digits: a value of ours within
 # this relative distance of the paper's agrees.
@@ -85,13 +91,6 @@ class ClaimContext:
         return loads.phase_mask(self.vif.time_s, 0.0, min(3.0, self.t_end))
 
 
-def fmt(v: float | None, nd: int = 3) -> str:
-    """A number for the report, ``nd`` significant digits; ``-`` for None or nan."""
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "-"
-    return f"{v:.{nd}g}"
-
-
 def rel(ours: float, theirs: float) -> float:
     """Relative difference of ours from theirs."""
     return (ours - theirs) / theirs
@@ -105,6 +104,13 @@ def _direction(a: float, b: float, want: int) -> str:
     """Whether going from a to b moves the way the paper says (+1 rises, -1 falls)."""
     s = np.sign(b - a)
     return "agrees" if s == want else ("opposite" if s == -want else "no change")
+
+
+def _readings(*readings: tuple[str, str]) -> str:
+    """A verdict on a claim that can be read several ways: each reading's direction."""
+    ok = [d == "agrees" for _, d in readings]
+    head = "agrees" if all(ok) else "ambiguous" if any(ok) else "does not agree"
+    return head + ": " + "; ".join(f"read as {what}, {d}" for what, d in readings)
 
 
 def j_vif_range(c: ClaimContext) -> Claim:
@@ -136,18 +142,28 @@ def _slider_position(omega: float, r_paper: float) -> Callable[[ClaimContext], C
 
 
 def spring_force_range(c: ClaimContext) -> Claim:
-    """Fig. 9e: the spring force range."""
+    """Fig. 9e: the spring force range, read as one spring's tension and as the radial pull."""
     fw = c.p.flywheel
+    F_paper = 4930.0
     F_run = float(c.vif.F_spring_N.max())
     F_stop = float(springs.spring_force(c.p, fw.r_max))
-    F_rad = float(springs.radial_force(c.p, fw.r_max))
+    pull = springs.radial_force(c.p, np.asarray(c.vif.r1_m))
+    pull_run = float(np.max(pull))
+    # The radius where the two springs' combined radial pull (Eq. 9's first term) is 4930 N,
+    # and the speed whose equilibrium it is (m omega^2 r = pull).
+    r_at = float(brentq(lambda r: springs.radial_force(c.p, r) - F_paper, fw.r_min, fw.r_max))
+    w_at = math.sqrt(F_paper / (inertia.slider_mass(fw) * r_at))
     return Claim(
         "F_spring_max", "spring force varies from 0 to about 4930 N (Fig. 9e)", "0-4930 N",
-        f"largest in the Fig. 9 run {fmt(F_run, 4)} N per spring; at most {fmt(F_stop, 4)} N "
-        f"(slider on the outer stop); the two springs' radial pull there {fmt(F_rad, 4)} N",
-        f"{_agrees(F_run, 4930)}: {100 * rel(F_run, 4930):+.0f} % from 4930 N; no slider "
-        "position in this geometry gives one spring 4930 N",
-        {"F_run_max_N": F_run, "F_stop_N": F_stop, "F_radial_stop_N": F_rad})
+        f"one spring's tension: at most {fmt(F_stop, 4)} N (slider on the outer stop), "
+        f"{fmt(F_run, 4)} N in the Fig. 9 run; the two springs' radial pull on a slider is "
+        f"4930 N at r = {fmt(r_at, 4)} m, the equilibrium for {fmt(w_at, 4)} rad/s, and "
+        f"reaches {fmt(pull_run, 4)} N in the run",
+        f"agrees, read as the radial pull: Fig. 9e's 0-4930 N fits the geometry as the two "
+        f"springs' combined radial force (Eq. 9's first term) near rated speed; no slider "
+        f"position gives one spring 4930 N ({100 * rel(F_stop, F_paper):+.0f} % at the stop)",
+        {"F_run_max_N": F_run, "F_stop_N": F_stop, "F_radial_run_max_N": pull_run,
+         "r_at_4930_N_m": r_at, "omega_eq_at_4930_N_rad_s": w_at})
 
 
 def no_load_speed(c: ClaimContext) -> Claim:
@@ -217,12 +233,18 @@ def c_f_speed(c: ClaimContext) -> Claim:
 
 
 def c_f_engine_torque(c: ClaimContext) -> Claim:
-    """Fig. 10b: C_F against engine torque."""
+    """Fig. 10b: C_F against engine torque, on the paper's engine and on one that carries load."""
     v = c.plan.c_f
     T = _mean(_series(c, "C_F", v), "T_de_Nm")
+    Tg = _mean(_series(c, "C_F_genset", v), "T_de_Nm")
+    on_genset, on_paper = _direction(Tg[0], Tg[-1], +1), _direction(T[0], T[-1], +1)
     return Claim("C_F_T_DE", "larger C_F raises the engine torque (Fig. 10b)", "rises",
-                 f"mean T_DE {fmt(T[0], 4)} -> {fmt(T[-1], 4)} N m", _direction(T[0], T[-1], +1),
-                 {"values": list(v), "T_mean_Nm": T})
+                 f"mean T_DE {fmt(T[0], 4)} -> {fmt(T[-1], 4)} N m on the paper's engine, "
+                 f"{fmt(Tg[0], 4)} -> {fmt(Tg[-1], 4)} N m on `genset`",
+                 f"{on_genset} on `genset`, an engine that carries its load (its governor "
+                 f"makes up the friction); {on_paper} on the paper's engine, which cannot carry "
+                 "the Fig. 9 load and slows down",
+                 {"values": list(v), "T_mean_Nm": T, "T_mean_genset_Nm": Tg})
 
 
 def c_f_slider(c: ClaimContext) -> Claim:
@@ -235,12 +257,17 @@ def c_f_slider(c: ClaimContext) -> Claim:
 
 
 def c_f_inertia(c: ClaimContext) -> Claim:
-    """Fig. 10d: C_F against the inertia variation."""
+    """Fig. 10d: C_F against the inertia variation, both readings of the words."""
     v = c.plan.c_f
-    span = [float(np.ptp(r.J_vif_kgm2)) for r in _series(c, "C_F", v)]
-    return Claim("C_F_J", "larger C_F narrows the inertia variation (Fig. 10d)", "narrows",
-                 f"J_vif range {fmt(span[0], 3)} -> {fmt(span[-1], 3)} kg m^2",
-                 _direction(span[0], span[-1], -1), {"values": list(v), "J_span_kgm2": span})
+    rs = _series(c, "C_F", v)
+    span = [float(np.ptp(r.J_vif_kgm2)) for r in rs]
+    level = _mean(rs, "J_vif_kgm2")
+    return Claim("C_F_J", "larger C_F decreases the inertia variation (Fig. 10d)",
+                 "decreases", f"J_vif range {fmt(span[0], 3)} -> {fmt(span[-1], 3)} kg m^2, "
+                 f"mean J_vif {fmt(level[0], 4)} -> {fmt(level[-1], 4)} kg m^2",
+                 _readings(("a narrower range of J_vif", _direction(span[0], span[-1], -1)),
+                           ("a lower J_vif", _direction(level[0], level[-1], -1))),
+                 {"values": list(v), "J_span_kgm2": span, "J_mean_kgm2": level})
 
 
 def k_s_speed(c: ClaimContext) -> Claim:
@@ -289,12 +316,103 @@ def r_sfrtn_effect(c: ClaimContext) -> Claim:
         {"values": list(v), "dr_max_m": dr, "dJ_max_kgm2": dJ, "domega_max_rad_s": dw})
 
 
+def _genset(c: ClaimContext, scenario: str, flywheel: str) -> dict:
+    return c.runs.metrics(genset.KIND, scenario, flywheel)
+
+
+def recovery_time(c: ClaimContext) -> Claim:
+    """Section 4: the VIF "reduces the transition time period of the flywheel speed"."""
+    paper = {fw: genset.step_values(c.runs.metrics("fig9", "paper", fw), "recovery_s")
+             for fw in ("vif", "fif")}
+    n_paper = sum(math.isfinite(x) for x in paper["vif"])
+    rec = {fw: genset.step_values(_genset(c, "acceptance", fw), "recovery_s")
+           for fw in ("vif", "fif")}
+    worst = {fw: max((math.inf if math.isnan(x) else x) for x in v) if v else math.nan
+             for fw, v in rec.items()}
+    total = {fw: float(np.nansum(v)) for fw, v in rec.items()}
+    d = worst["vif"] - worst["fif"]
+    word = ("agrees" if d < 0 else "does not agree") if math.isfinite(d) else "not judged"
+    return Claim(
+        "recovery_time", "the VIF reduces the transition time of the speed after a load change "
+        "(Section 4)", "shorter", f"paper's engine: {n_paper} of {len(paper['vif'])} Fig. 9 "
+        f"steps recover at all with the VIF; {genset.ENGINE} (ISO steps): longest recovery VIF "
+        f"{fmt(worst['vif'], 3)} s, FIF {fmt(worst['fif'], 3)} s, all steps together "
+        f"{fmt(total['vif'], 3)} s against {fmt(total['fif'], 3)} s",
+        f"{word} on {genset.ENGINE} ({d * 1e3:+.0f} ms on the longest step); on the paper's "
+        "engine there is no recovery to compare, as it cannot carry the load",
+        {"paper_recovered_steps_vif": n_paper, "longest_vif_s": worst["vif"],
+         "longest_fif_s": worst["fif"], "total_vif_s": total["vif"],
+         "total_fif_s": total["fif"]})
+
+
+def smaller_lighter(c: ClaimContext) -> Claim:
+    """Introduction and conclusions: the VIF is "smaller, lighter" than a fixed flywheel."""
+    m = genset.flywheel_masses(c.p)
+    heavier = 100 * rel(m["vif_kg"], m["rim_same_J_kg"])
+    return Claim(
+        "smaller_lighter", "the VIF is smaller and lighter than a conventional flywheel "
+        "(introduction; conclusions: it reduces the starting torque as it is lighter)",
+        "lighter", f"VIF as modelled {fmt(m['vif_kg'], 4)} kg; a steel rim of the same outer "
+        f"radius and width with its maximum inertia ({fmt(m['J_vif_max_kgm2'], 4)} kg m^2) "
+        f"{fmt(m['rim_same_J_kg'], 4)} kg, a thin ring at that radius (the lightest possible) "
+        f"{fmt(m['ring_limit_kg'], 4)} kg; a rim of the VIF's mass has "
+        f"{fmt(m['rim_same_mass_J'], 4)} kg m^2",
+        ("agrees" if heavier < 0 else "does not agree") + f": the VIF is {heavier:+.0f} % the "
+        "rim's mass, being the same size (a rim of its mass has more inertia than the VIF's "
+        "maximum); the 14.7 kg an outside read gave for the rim is not reproduced from the "
+        "paper's dimensions",
+        {**m, "vif_vs_rim_pct": heavier})
+
+
+def load_range(c: ClaimContext) -> Claim:
+    """Conclusions: J_vif varies 0.48-0.58 kg m^2 when the load varies from 0 to 250 N m."""
+    run = {"paper": (float(c.vif.J_vif_kgm2.min()), float(c.vif.J_vif_kgm2.max()))}
+    res = c.runs.result(genset.KIND, "acceptance", "vif")
+    run[genset.ENGINE] = (float(res.J_vif_kgm2.min()), float(res.J_vif_kgm2.max()))
+    steady = []
+    for t0, t1, _torque in loads.phases(res.params.load, float(res.time_s[-1])):
+        m = loads.phase_mask(res.time_s, max(t0, t1 - 1.0), t1)  # the phase's last second
+        steady.append(float(res.J_vif_kgm2[m].mean()))
+    span = max(run["paper"][1] - run["paper"][0], run[genset.ENGINE][1] - run[genset.ENGINE][0])
+    wide = span >= 0.5 * (0.58 - 0.48)
+    T_max = float(np.max(res.T_load_Nm))
+    return Claim(
+        "J_vif_over_load", "J_vif varies from 0.48 to 0.58 kg m^2 as the load varies from 0 to "
+        "250 N m (conclusions)", "0.48-0.58 kg m^2 over 0-250 N m",
+        f"paper's engine, Fig. 9 loads 0-280 N m: J_vif {fmt(run['paper'][0], 4)}-"
+        f"{fmt(run['paper'][1], 4)} kg m^2; {genset.ENGINE}, loads 0-{fmt(T_max, 4)} N m: "
+        f"{fmt(run[genset.ENGINE][0], 4)}-{fmt(run[genset.ENGINE][1], 4)} kg m^2 during the "
+        f"steps, steady at each load {', '.join(fmt(x, 4) for x in steady)} kg m^2",
+        ("agrees" if wide else "does not agree") + ": the inertia follows the speed, not the "
+        "load; with an isochronous governor the speed, so J_vif, returns to the same value at "
+        "every load, and changes only while the speed is away from rated",
+        {"paper_J_min_kgm2": run["paper"][0], "paper_J_max_kgm2": run["paper"][1],
+         "genset_J_min_kgm2": run[genset.ENGINE][0], "genset_J_max_kgm2": run[genset.ENGINE][1],
+         "genset_J_steady_kgm2": steady})
+
+
+def k_s_significance(c: ClaimContext) -> Claim:
+    """Conclusions: k_s affects the system performance significantly (against Fig. 11)."""
+    v = c.plan.k_s
+    dev = [c.runs.metrics("k_s", x).get("dev_max_pct", math.nan) for x in v]
+    w = _mean(_series(c, "k_s", v), "omega_rad_s")
+    d_dev, d_w = float(np.nanmax(dev) - np.nanmin(dev)), max(w) - min(w)
+    significant = d_w >= SMALL_SPEED_FRAC * c.p.engine.omega_ref or d_dev >= 100 * SMALL_SPEED_FRAC
+    return Claim(
+        "k_s_significant", "k_s affects the system performance significantly (conclusions)",
+        "significant", f"over k_s = {v[0]:g}-{v[-1]:g} N/m the largest step deviation moves "
+        f"{fmt(d_dev, 3)} % of rated, the mean speed {fmt(d_w, 3)} rad/s",
+        ("agrees" if significant else "does not agree") + ": k_s moves the sliders (Fig. 11c, "
+        "d) but not the speed or the torque (Fig. 11a, b, which the paper itself reads as "
+        "unchanged)", {"values": list(v), "dev_max_pct": dev, "omega_mean_rad_s": w})
+
+
 #: Every claim, in the report's order.
 CLAIMS: tuple[Callable[[ClaimContext], Claim], ...] = (
     j_vif_range, _slider_position(23.0, 0.04), _slider_position(144.0, 0.17),
     spring_force_range, no_load_speed, speed_variation, no_load_engine_torque,
     c_f_speed, c_f_engine_torque, c_f_slider, c_f_inertia, k_s_speed, k_s_slider,
-    r_sfrtn_effect,
+    r_sfrtn_effect, recovery_time, smaller_lighter, load_range, k_s_significance,
 )
 
 

@@ -18,15 +18,11 @@ from .analysis import (
     preset_facts,
     step_rows,
 )
-from .claims import Claim, fmt
+from .claims import Claim
+from .genset import GensetStudy
+from .genset_text import genset_conclusions, genset_section
 from .plan import ENGINES, QUICK_S, Plan, Runs
-
-
-def table(header: list[str], rows: list[list[str]]) -> str:
-    """A Markdown table."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
+from .text import fmt, table
 
 
 @dataclass
@@ -42,6 +38,7 @@ class Findings:
     wall_s: float
     backend: str
     checks: list = field(default_factory=list)
+    genset: GensetStudy | None = None
 
 
 def conclusions(f: Findings) -> list[str]:
@@ -211,10 +208,15 @@ def render_report(f: Findings) -> str:
     add("")
     add(f"![design space]({figs['design']})")
     add("")
-    add("## 6. Conclusions")
+    if f.genset is not None:
+        L += genset_section(f.genset, figs, number=6)
+    add("## 7. Conclusions")
     add("")
     for line in conclusions(f):
         add(f"- {line}")
+    if f.genset is not None:
+        for line in genset_conclusions(f.genset):
+            add(f"- {line}")
     add("")
     add("## Reproduce")
     add("")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,9 +12,11 @@ import numpy as np
 from ...backends.results import Result
 from ...model.params import to_dict
 from ...model.presets import preset_params
+from ..design import Plan as DesignPlan
 from ..figures import sweep_values
 from ..metrics import ISO_RANK
 from ..runner import Job, Outcome
+from . import genset
 
 ENGINES = ("paper", "genset", "genset-light")
 J_DE_VALUES = (1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0, 5.0, 10.0, 20.0, 40.0, 71.8)
@@ -31,7 +34,7 @@ QUICK_S = 6.0  # --quick: 0-3 s no load, 3-6 s the first 280 N m step
 # so dips and rises are not missed between samples (the default 10 ms gives ~9).
 RECORD_PERIOD_S = 0.002
 # Kinds of run whose time series the report plots or reads; the others keep only metrics.
-SERIES_KINDS = ("fig9", "C_F", "k_s", "R_sfrtn")
+SERIES_KINDS = ("fig9", "C_F", "C_F_genset", "k_s", "R_sfrtn", genset.KIND, genset.PROFILE_KIND)
 #: Rank of a run's outcome for "which is stricter": a failed run is below every class.
 CLASS_RANK = {"unstable": -1, "invalid": -1, "error": -1, "lost": -1, **ISO_RANK}
 
@@ -56,6 +59,8 @@ class Plan:
         design_kappa: spring stiffness of the design space for a steel slider, ``k_s`` divided
             by the mass scale, so that the sliders leave the outer stop at the same speed
             whatever their mass [N/m].
+        genset_design: the genset-44kw design exploration embedded in the jobs.
+        load_profile: the measured load profile the genset also ran under (None: none).
     """
 
     jobs: list[Job]
@@ -68,14 +73,24 @@ class Plan:
     design_j_de: tuple[float, ...]
     design_mass: tuple[float, ...]
     design_kappa: tuple[float, ...]
+    genset_design: DesignPlan | None = None
+    load_profile: str | None = None
 
 
 def _values(**kw) -> tuple[tuple[str, Any], ...]:
     return tuple((k.replace("__", "."), v) for k, v in kw.items())
 
 
-def build_plan(quick: bool = False) -> Plan:
-    """The report's runs (the same list every time for the same ``quick``)."""
+def build_plan(quick: bool = False, load_profile: str | Path | None = None) -> Plan:
+    """The report's runs (the same list every time for the same arguments).
+
+    Args:
+        quick: shortened runs and thinned sweeps.
+        load_profile: a measured load profile (CSV) to run the genset under too.
+
+    Raises:
+        ParamError: for a malformed load profile.
+    """
     bases = {}
     for name in ENGINES:
         p = preset_params(name).replace(**{"sim.record_period": RECORD_PERIOD_S})
@@ -103,6 +118,8 @@ def build_plan(quick: bool = False) -> Plan:
             add(("fig9", e, fw), e, fw)
     for v in c_f:
         add(("C_F", v), "paper", "vif", _values(friction__C_F=v))
+    for v in c_f:  # the same on an engine that carries its load
+        add(("C_F_genset", v), "genset", "vif", _values(friction__C_F=v))
     for v in k_s:
         add(("k_s", v), "paper", "vif", _values(springs__k_s=v))
     for v in r_sfrtn:
@@ -130,8 +147,9 @@ def build_plan(quick: bool = False) -> Plan:
             add(("design", J, s, "fif"), "genset", "fif", scaled(J, s))
             for kappa in design_kappa:
                 add(("design", J, s, kappa, "vif"), "genset", "vif", scaled(J, s, kappa))
+    g_design = genset.add_runs(jobs, tags, quick=quick, load_profile=load_profile)
     return Plan(jobs, tags, quick, c_f, k_s, r_sfrtn, j_de, design_j_de, design_mass,
-                design_kappa)
+                design_kappa, g_design, None if load_profile is None else str(load_profile))
 
 
 class Runs:

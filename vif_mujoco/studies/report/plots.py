@@ -20,22 +20,28 @@ from .plan import ENGINES, Plan, Runs
 DPI = 100
 
 
-def _axes(w: float = 6.4, h: float = 4.0, n: int = 1, ncols: int = 1):
+def axes_grid(w: float = 6.4, h: float = 4.0, n: int = 1, ncols: int = 1):
+    """A figure of ``n`` panels of ``w`` x ``h`` inches in ``ncols`` columns, and its axes."""
     fig = Figure(figsize=(w * ncols, h * math.ceil(n / ncols)), dpi=DPI)
     FigureCanvasAgg(fig)
     axes = fig.subplots(math.ceil(n / ncols), ncols, squeeze=False).ravel()
     return fig, axes
 
 
-def _save(fig: Figure, out: Path | Staging, name: str) -> str:
-    fig.tight_layout()
+def save(fig: Figure, out: Path | Staging, name: str, *, tight: bool = True) -> str:
+    """Write ``fig`` as ``name`` (PNG) into a directory or a staging area; return ``name``.
+
+    ``tight``: lay it out first (not for a figure its maker laid out already).
+    """
+    if tight:
+        fig.tight_layout()
     fig.savefig(out.path(name) if isinstance(out, Staging) else out / name, format="png")
     return name
 
 
 def speed_by_engine(runs: Runs, out: Path) -> str:
     """Speed against time, VIF and FIF, one panel per engine preset."""
-    fig, axes = _axes(n=len(ENGINES), ncols=len(ENGINES), w=5.0)
+    fig, axes = axes_grid(n=len(ENGINES), ncols=len(ENGINES), w=5.0)
     for ax, e in zip(axes, ENGINES, strict=True):
         for fw, colour in (("fif", "tab:red"), ("vif", "tab:blue")):
             if runs.has_result("fig9", e, fw):
@@ -48,12 +54,12 @@ def speed_by_engine(runs: Runs, out: Path) -> str:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Fig. 9 load profile: speed, VIF against FIF")
-    return _save(fig, out, "report_fig9_speed.png")
+    return save(fig, out, "report_fig9_speed.png")
 
 
 def parameter_effects(runs: Runs, plan: Plan, out: Path) -> str:
     """Effects of C_F, k_s and R_sfrtn on the paper preset (Figs. 10-12 in brief)."""
-    fig, axes = _axes(n=3, ncols=3, w=5.0)
+    fig, axes = axes_grid(n=3, ncols=3, w=5.0)
     sets = (("C_F", plan.c_f, "omega_rad_s", r"shaft speed $\omega_f$ [rad/s]",
              r"$C_F$ = {:g} N m s/rad"),
             ("k_s", plan.k_s, "r1_m", r"slider radius $r_1$ [m]", r"$k_s$ = {:g} N/m"),
@@ -69,12 +75,12 @@ def parameter_effects(runs: Runs, plan: Plan, out: Path) -> str:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
         ax.set_title(f"paper preset, VIF: effect of {kind}", fontsize=10)
-    return _save(fig, out, "report_claims_parameters.png")
+    return save(fig, out, "report_claims_parameters.png")
 
 
 def jde_study(rows: list[Comparison], out: Path) -> str:
     """Deviation and VIF reduction against J_DE, ISO classes marked."""
-    fig, axes = _axes(n=2, ncols=2, w=5.6)
+    fig, axes = axes_grid(n=2, ncols=2, w=5.6)
     J = np.array([r.J_DE for r in rows])
     for fw, colour, marker in (("fif", "tab:red", "s"), ("vif", "tab:blue", "o")):
         y = np.array([abs(getattr(r, f"{fw}_dev_pct")) for r in rows])
@@ -110,7 +116,7 @@ def jde_study(rows: list[Comparison], out: Path) -> str:
     axes[1].grid(True, alpha=0.3)
     axes[1].set_title("VIF against FIF (labels: ISO class FIF->VIF; shaded: VIF stricter)",
                       fontsize=9)
-    return _save(fig, out, "report_when_J_DE.png")
+    return save(fig, out, "report_when_J_DE.png")
 
 
 def design_space(space: DesignSpace, out: Path) -> str:
@@ -119,7 +125,7 @@ def design_space(space: DesignSpace, out: Path) -> str:
     Left, the best spring for each engine and slider mass; right, every spring stiffness with
     steel sliders.
     """
-    fig, axes = _axes(n=2, ncols=2, w=6.0, h=4.6)
+    fig, axes = axes_grid(n=2, ncols=2, w=6.0, h=4.6)
     norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0, vmin=-50.0, vmax=50.0)
     steel = space.steel
     # Best over the spring stiffness; a failed VIF run does not count as the best.
@@ -150,4 +156,4 @@ def design_space(space: DesignSpace, out: Path) -> str:
         fig.colorbar(im, ax=ax, label="VIF reduction of the largest step deviation [%]")
     fig.suptitle(f"genset preset, {space.n_designs} VIF designs against the FIF of the same engine "
                  "and flywheel mass (hatched: the VIF meets a stricter ISO class)", fontsize=9)
-    return _save(fig, out, "report_design_space.png")
+    return save(fig, out, "report_design_space.png")

@@ -1,0 +1,59 @@
+"""Which designs a compiled study verifies on MuJoCo, and how two runs are compared."""
+
+import numpy as np
+import pytest
+
+from vif_mujoco.studies import verify
+from vif_mujoco.studies.runner import Job, Outcome
+
+
+def _study(metrics: list[dict], statuses: list[str] | None = None):
+    statuses = statuses or ["ok"] * len(metrics)
+    jobs = [Job(i, "vif", {}) for i in range(len(metrics))]
+    outs = [Outcome(i, s, metrics=m) for i, (m, s) in enumerate(zip(metrics, statuses,
+                                                                     strict=True))]
+    return jobs, outs
+
+
+def test_pick_spreads_over_the_study_and_adds_the_extremes():
+    jobs, outs = _study([{"dev_max_pct": float(v), "r1_min_m": 0.1} for v in range(10)]
+                        + [{"dev_max_pct": 1.0, "r1_min_m": 0.05}])
+    got = {j.index: why for j, why in verify.pick(jobs, outs, 2)}
+    assert got[0] == "spread" and got[10] == "spread"
+    assert got[9] == "max dev_max_pct"
+    assert 10 in got  # the smallest r1_min_m, already there as a spread design
+    assert len(got) == 3
+
+
+def test_pick_skips_failed_and_chattering_runs():
+    chatter = verify.CHATTER_IMPACTS + 1
+    jobs, outs = _study([{"dev_max_pct": 99.0, "stop_impacts": float(chatter)},
+                         {"dev_max_pct": 98.0},
+                         {"dev_max_pct": 1.0, "stop_impacts": float(verify.CHATTER_IMPACTS)},
+                         {"dev_max_pct": 5.0}],
+                        ["ok", "unstable", "ok", "ok"])
+    got = {j.index for j, _ in verify.pick(jobs, outs, 4)}
+    assert got == {2, 3}
+
+
+def test_pick_of_nothing_is_nothing():
+    jobs, outs = _study([{"dev_max_pct": 1.0}])
+    assert verify.pick(jobs, outs, 0) == []
+
+
+def test_compare_is_the_largest_sample_difference_and_inf_on_other_samples():
+    from vif_mujoco.backends.results import Result
+
+    def result(t, w, r):
+        n = len(t)
+        z = np.zeros(n)
+        return Result(time_s=np.asarray(t, float), omega_rad_s=np.asarray(w, float),
+                      r1_m=np.asarray(r, float), r2_m=np.asarray(r, float), T_de_Nm=z,
+                      T_load_Nm=z, J_vif_kgm2=z, F_spring_N=z, x_tvs_m=z, params=None,
+                      flywheel="vif", backend="compiled")
+
+    a = result([0, 1, 2], [1.0, 2.0, 3.0], [0.1, 0.1, 0.1])
+    b = result([0, 1, 2], [1.0, 2.5, 3.0], [0.1, 0.1, 0.13])
+    assert verify.compare(a, b) == pytest.approx((0.5, 0.03))
+    c = result([0, 1, 3], [1.0, 2.0, 3.0], [0.1, 0.1, 0.1])
+    assert verify.compare(a, c) == (np.inf, np.inf)

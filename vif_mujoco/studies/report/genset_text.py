@@ -1,0 +1,328 @@
+"""The report's genset section (Markdown), written from a :class:`~.genset.GensetStudy`."""
+
+from __future__ import annotations
+
+import math
+
+from ...model import springs
+from ...model.scenarios import ACCEPTANCE_STEPS, IRREGULARITY_WINDOW_S, STEP_S
+from .. import design
+from ..cyclic import CYCLE_ANGLE_RAD
+from ..design_plots import material_name
+from ..metrics import ISO_CLASSES
+from .genset import (
+    ENGINE,
+    FLYWHEELS,
+    SCENARIOS,
+    GensetStudy,
+    best_rows,
+    change_pct,
+    impacts,
+    infeasible_best,
+    step_values,
+)
+from .text import fmt, table
+
+#: The cyclic irregularity a data sheet gives for the charge-cooled sister engine (Perkins
+#: 1104C-44TAG2, TPD1637: 0.029 at rated power with a 1.31 kg m^2 flywheel, 1500 rpm); the
+#: preset's order-2 torque is calibrated to it, so it is a consistency check, not a validation.
+DATASHEET_IRREGULARITY = 0.029
+DATASHEET_FLYWHEEL_KGM2 = 1.31
+#: Our judgement (no source): a gain smaller than this against the plain rim of the VIF's mass,
+#: on every objective, does not pay for the sliders, springs and guides [%].
+WORTH_PCT = 5.0
+UNITS = {"dip_pct": "%", "recovery_s": "s", "irregularity": "", "startup_s": "s"}
+NAMES = {"dip_pct": "deepest dip", "recovery_s": "longest recovery",
+         "irregularity": "cyclic irregularity", "startup_s": "start-up time"}
+
+
+def _value(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def preset_table(g: GensetStudy) -> str:
+    """Every key the preset sets, its value and the passage of the preset that explains it."""
+    rows = [[f"`{r.key}`", _value(r.value),
+             r.source.topic if r.source else "**unexplained**",
+             ", ".join(r.source.tags) if r.source else "-"] for r in g.preset]
+    return table(["key", "value (SI)", "explained in the preset's paragraph", "its tags"], rows)
+
+
+def governor_lines(g: GensetStudy) -> list[str]:
+    """The governor and its loop's margins."""
+    gv, lp = g.params.governor, g.loop
+    return [
+        f"- isochronous PID: Kp = {gv.Kp:g}, Ki = {gv.Ki:g}, Kd = {gv.Kd:g}, sampled every "
+        f"{g.params.sample_period * 1e3:g} ms (tuned by `vif_mujoco.studies.control.tune_pid` "
+        "on the exact sampled linear model of the loop; models/README.md)",
+        f"- closed loop about the rated point: spectral radius {lp.spectral_radius:.6f} per "
+        f"sample (stable), slowest mode decays at {fmt(lp.slowest_rate_1_s, 3)} 1/s",
+        f"- least-damped oscillation {fmt(lp.frequency_hz, 3)} Hz, damping ratio "
+        f"{fmt(lp.damping, 3)}; gain margin {fmt(lp.gain_margin, 3)} (factor on all PID gains), "
+        f"delay margin {fmt(lp.delay_margin_s * 1e3, 3)} ms of extra transport delay",
+    ]
+
+
+def acceptance_table(g: GensetStudy) -> str:
+    """Deviation and recovery of every acceptance step, per flywheel."""
+    ms = {fw: g.metrics[("acceptance", fw)] for fw in FLYWHEELS}
+    ref = next((m for m in ms.values() if m), {})
+    before, after = step_values(ref, "T_before_Nm"), step_values(ref, "T_after_Nm")
+    header = ["step", *(f"{fw}: deviation [%] / recovery [s]" for fw in FLYWHEELS)]
+    rows = []
+    for i, (a, b) in enumerate(zip(before, after, strict=True)):
+        cells = []
+        for fw in FLYWHEELS:
+            dev, rec = step_values(ms[fw], "dev_pct"), step_values(ms[fw], "recovery_s")
+            cells.append(f"{dev[i]:+.3g} / {fmt(rec[i], 3)}" if ms[fw] else g.status[
+                ("acceptance", fw)])
+        rows.append([f"{a:.4g} -> {b:.4g} N m", *cells])
+    rows.append(["ISO class (whole sequence)",
+                 *(ms[fw].get("iso_class", g.status[("acceptance", fw)]) for fw in FLYWHEELS)])
+    return table(header, rows)
+
+
+def irregularity_table(g: GensetStudy) -> str:
+    """Shaft and generator irregularity per flywheel."""
+    rows = []
+    for fw in FLYWHEELS:
+        m = g.metrics[("irregularity", fw)]
+        rows.append([fw, f"{fmt(m.get('irregularity'), 3)} ({fmt(m.get('irregularity_max'), 3)})",
+                     f"{fmt(m.get('irregularity_gen'), 3)} "
+                     f"({fmt(m.get('irregularity_gen_max'), 3)})",
+                     fmt(m.get("irregularity_cycles"), 3)])
+    return table(["flywheel", "shaft: mean (worst cycle)", "generator: mean (worst cycle)",
+                  "cycles"], rows)
+
+
+def startup_table(g: GensetStudy) -> str:
+    """Start-up metrics per flywheel."""
+    rows = []
+    for fw in FLYWHEELS:
+        m = g.metrics[("startup", fw)]
+        rows.append([fw, fmt(m.get("startup_reach_s"), 3), fmt(m.get("startup_settle_s"), 3),
+                     fmt(m.get("startup_overshoot_pct"), 3), fmt(m.get("starter_engaged_s"), 3),
+                     fmt(m.get("starter_energy_J"), 4), fmt(m.get("peak_shaft_torque_Nm"), 4)])
+    return table(["flywheel", "time to rated band [s]", "settled [s]", "overshoot [%]",
+                  "starter engaged [s]", "starter energy [J]", "peak shaft torque [N m]"], rows)
+
+
+def crossing_rows(g: GensetStudy) -> list[list[str]]:
+    """The Campbell crossings met from rest to rated speed."""
+    return [[x.mode, f"{x.order:g}", f"{x.omega:.1f} ({x.rpm:.0f} rpm)", f"{x.hz:.1f}",
+             x.contact, fmt(x.damping_ratio, 2)] for x in g.run_up]
+
+
+def _design(r: dict) -> str:
+    return (f"lift-off {r['lift_off']:g}, full-out {r['full_out']:g} x rated, "
+            f"{material_name(r['rho_s'])} ({r['m_s_kg']:.3g} kg sliders, k_s = "
+            f"{r['k_s_N_m']:.4g} N/m, F_pre = {r['F_pre_N']:.4g} N)")
+
+
+def best_table(g: GensetStudy) -> str:
+    """The best feasible design per objective, and its change of each objective vs the FIF."""
+    rows = []
+    for name, r in best_rows(g.exploration):
+        if r is None:
+            rows.append([NAMES[name], "no feasible design", *["-"] * len(design.OBJECTIVES)])
+            continue
+        rows.append([NAMES[name], _design(r),
+                     *(f"{fmt(r[k], 3)} ({change_pct(r[k], r['fif_' + k]):+.1f} %)"
+                       for k in design.OBJECTIVES)])
+    return table(["best in", "design", *(f"{NAMES[k]} [{UNITS[k] or '-'}] (vs FIF)"
+                                         for k in design.OBJECTIVES)], rows)
+
+
+def genset_section(g: GensetStudy, figures: dict[str, str], number: int = 6) -> list[str]:
+    """The genset section's lines."""
+    p, ex = g.params, g.exploration
+    L: list[str] = []
+    add = L.append
+    n = number
+    ms = g.masses
+    add(f"## {n}. A real genset: `{ENGINE}`")
+    add("")
+    add(f"A 44 kWe, 50 Hz set ({p.engine.omega_ref:.2f} rad/s) on a Perkins 1100-series 4.4 l "
+        "turbocharged four-cylinder engine, with the paper's VIF in place of the engine's own "
+        "flywheel: firing pulses (orders "
+        f"{', '.join(f'{k:g}' for k in p.engine.orders)}), torque build-up (dead time "
+        f"{p.engine.T_d * 1e3:g} ms, turbocharger lag {p.engine.tau_T:g} s on "
+        f"{100 * p.engine.lag_share:.0f} % of the torque), a full-load curve, a flexible "
+        f"coupling to the alternator and a starter. Three flywheels are compared: "
+        + "; ".join(f"`{k}`: {v}" for k, v in FLYWHEELS.items())
+        + f". The VIF weighs {ms['vif_kg']:.3g} kg; the FIF of its maximum inertia "
+        f"({ms['J_vif_max_kgm2']:.3g} kg m^2) is the engine's own flywheel; the steel rim of "
+        f"its mass has {ms['rim_same_mass_J']:.3g} kg m^2.")
+    add("")
+    add(f"### {n}.1 The preset and where each number comes from")
+    add("")
+    add("Each key is explained by a paragraph of the preset file "
+        f"(`vif_mujoco/model/presets/{ENGINE}.toml`): SOURCED numbers have their title and "
+        "link in docs/genset-sources.md, DERIVED ones a formula in models/README.md, and "
+        "ASSUMPTIONs their reason in the paragraph. A paragraph may carry several tags; the "
+        "file says which applies to which number.")
+    add("")
+    add(preset_table(g))
+    add("")
+    add(f"### {n}.2 The governor")
+    add("")
+    L.extend(governor_lines(g))
+    add("")
+    add(f"### {n}.3 Load acceptance and rejection (ISO 8528-5)")
+    add("")
+    steps = " -> ".join(f"{100 * f:g}" for f in (0.0, *ACCEPTANCE_STEPS, 0.0))
+    add(f"Load steps {steps} % of the set's rated {p.engine.T_rated:g} N m, each held "
+        f"{STEP_S:g} s; speeds judged on their engine-cycle means (the firing ripple removed). "
+        "Deviation: % of rated (negative a dip); recovery into the ISO class's band. The "
+        "class limits are those of `vif_mujoco.studies.metrics` ("
+        + ", ".join(f"{c.name} {c.dip_pct:g} %/{c.rise_pct:g} %/{c.recovery_s:g} s"
+                    for c in ISO_CLASSES)
+        + "): G2's dip, rise and recovery are confirmed by a specification quoting the standard, "
+        "the others and the recovery band (2 % / 3.5 %) are **not confirmed** against the "
+        "standard's text (docs/genset-sources.md).")
+    add("")
+    add(acceptance_table(g))
+    add("")
+    add(f"![acceptance]({figures['genset_acceptance']})")
+    add("")
+    add(f"### {n}.4 Cyclic irregularity at rated load")
+    add("")
+    add(f"`(omega_max - omega_min) / omega_mean` per engine cycle ({CYCLE_ANGLE_RAD / math.pi:g} "
+        f"pi rad of shaft angle) over the last {IRREGULARITY_WINDOW_S:g} s at rated load; the "
+        "generator's on the same cycles, behind the coupling.")
+    add("")
+    add(irregularity_table(g))
+    add("")
+    fif = g.metrics[("irregularity", "fif")].get("irregularity", math.nan)
+    vif = g.metrics[("irregularity", "vif")].get("irregularity", math.nan)
+    r_rated = float(springs.r_eq(p, p.engine.omega_ref))
+    add(f"The data sheet of the charge-cooled sister engine gives {DATASHEET_IRREGULARITY:g} at "
+        f"rated power with a {DATASHEET_FLYWHEEL_KGM2:g} kg m^2 flywheel; the preset's order-2 "
+        "torque is calibrated to that figure, so the FIF's value is a consistency check, not a "
+        f"validation. The VIF changes the shaft's irregularity by "
+        f"{change_pct(vif, fif):+.1f} % against the FIF"
+        + (f": at rated speed its sliders float at {r_rated * 1e3:.1f} mm, inside the outer "
+           f"stop at {p.flywheel.r_max * 1e3:.1f} mm, so it has less than its maximum inertia"
+           if r_rated < p.flywheel.r_max else ": at rated speed its sliders rest on the outer "
+           "stop, so it is the FIF") + ". ISO 8528-5's clause on "
+        "cyclic irregularity could not be read; no limit is claimed.")
+    add("")
+    add(f"![irregularity]({figures['genset_irregularity']})")
+    add("")
+    add(f"### {n}.5 Start-up from rest")
+    add("")
+    add(f"The starter ({p.starter.T_stall:g} N m at stall, cut out at "
+        f"{p.starter.omega_cutout:g} rad/s) cranks the engine from rest; combustion starts at "
+        f"{p.engine.omega_fire:g} rad/s. At rest the VIF's sliders are on the inner ring: "
+        f"{fmt(p.flywheel.J_vif_min, 3)} kg m^2 against {ms['J_vif_max_kgm2']:.3g}.")
+    add("")
+    add(startup_table(g))
+    add("")
+    add(f"![start-up]({figures['genset_startup']})")
+    add("")
+    add(f"### {n}.6 Slider resonance: the Campbell diagram")
+    add("")
+    hits = impacts(g)
+    add("Linearised modes of the preset's VIF against shaft speed, with the engine-order lines. "
+        "Crossings met between rest and rated speed:")
+    add("")
+    add(table(["mode", "order", "speed [rad/s]", "frequency [Hz]", "sliders", "damping ratio"],
+              crossing_rows(g)) if g.run_up else "(none)")
+    add("")
+    add("Slider impacts on a stop in the VIF's runs: "
+        + ", ".join(f"{s} {fmt(hits[s], 4)}" for s in SCENARIOS) + ".")
+    add("")
+    add(f"![campbell]({figures['genset_campbell']})")
+    add("")
+    add(f"### {n}.7 Design exploration")
+    add("")
+    grid = ex.plan.grid
+    feas = ex.feasible()
+    add(f"{len(ex.rows)} VIF designs on the compiled backend, each in the three scenarios "
+        "against its two fixed flywheels: lift-off speed "
+        f"{', '.join(f'{v:g}' for v in grid.lift_off)} and full-out speed "
+        f"{', '.join(f'{v:g}' for v in grid.full_out)} x rated (these set "
+        "k_s and F_pre, `vif_mujoco.studies.design`), slider material "
+        f"{', '.join(material_name(r) for r in grid.rho_s)}. Feasible: no slider impact on a "
+        "stop under load, each spring within "
+        f"{ex.plan.spring_limit_N:.0f} N (a helical spring that fits). {len(feas)} of "
+        f"{len(ex.rows)} are feasible; {len(ex.pareto())} are on the four-objective Pareto "
+        "front. The best feasible design in each objective, with its change against the FIF "
+        "of its maximum inertia:")
+    add("")
+    add(best_table(g))
+    add("")
+    r_all, r_ok = infeasible_best(ex, "dip_pct"), ex.best("dip_pct")
+    if r_all is not None and (r_ok is None or r_all["index"] != r_ok["index"]):
+        add(f"Without the constraints the smallest dip is {fmt(r_all['dip_pct'], 3)} % "
+            f"({_design(r_all)}), at the cost of {fmt(r_all['stop_impacts'], 4)} stop impacts "
+            f"and a spring force of {fmt(r_all['F_spring_max_N'], 4)} N.")
+        add("")
+    add(f"![design maps]({figures['genset_maps']})")
+    add("")
+    add(f"![pareto]({figures['genset_pareto']})")
+    add("")
+    if g.profile_load is not None:
+        add(f"### {n}.8 Under the measured load profile")
+        add("")
+        lo = g.profile_load
+        add(f"The profile given with `--load-profile` ({len(lo.times)} points, "
+            f"{lo.times[0]:g}-{lo.times[-1]:g} s, {min(lo.torques):.4g}-{max(lo.torques):.4g} "
+            f"N m, {lo.interpolation}), held {fmt(g.profile['vif'].get('t_end_s'), 3)} s.")
+        add("")
+        rows = []
+        for fw in FLYWHEELS:
+            m = g.profile.get(fw) or {}
+            rows.append([fw, fmt(m.get("dip_max_pct"), 3), fmt(m.get("dev_max_pct"), 3),
+                         m.get("iso_class", "failed")])
+        add(table(["flywheel", "deepest dip [%]", "largest deviation [%]", "ISO class"], rows))
+        add("")
+        add(f"![profile]({figures['genset_profile']})")
+        add("")
+    return L
+
+
+def genset_conclusions(g: GensetStudy) -> list[str]:
+    """Plain conclusions on the genset, each from numbers of this run."""
+    out = []
+    dip = {fw: g.objective(fw, "dip_pct") for fw in FLYWHEELS}
+    irr = {fw: g.objective(fw, "irregularity") for fw in FLYWHEELS}
+    st = {fw: g.objective(fw, "startup_s") for fw in FLYWHEELS}
+    out.append(f"On a real genset ({ENGINE}) the preset's VIF changes the deepest load-acceptance "
+               f"dip by {change_pct(dip['vif'], dip['fif']):+.1f} % against the FIF of its "
+               f"maximum inertia ({fmt(dip['vif'], 3)} against {fmt(dip['fif'], 3)} % of "
+               f"rated), the cyclic irregularity by {change_pct(irr['vif'], irr['fif']):+.1f} % "
+               f"and the start-up time by {change_pct(st['vif'], st['fif']):+.1f} %; the plain "
+               f"steel rim of the VIF's mass gives a dip of {fmt(dip['fif_mass'], 3)} %, "
+               f"irregularity {fmt(irr['fif_mass'], 3)} and start-up "
+               f"{fmt(st['fif_mass'], 3)} s.")
+    ex = g.exploration
+    best = {k: ex.best(k) for k in design.OBJECTIVES}
+    parts = [f"{NAMES[k]} {change_pct(r[k], r['fif_' + k]):+.1f} % (vs the rim of its mass "
+             f"{change_pct(r[k], r['fif_mass_' + k]):+.1f} %)"
+             for k, r in best.items() if r is not None]
+    if parts:
+        out.append(f"Over {len(ex.rows)} designs the best feasible VIF for each objective "
+                   "changes it against the FIF of its maximum inertia by: "
+                   + "; ".join(parts) + ". A design good for one objective costs in the "
+                   "others (the Pareto front and the table above).")
+    # Against the plain rim of its mass, the VIF's mechanism (sliders, springs, guides) must
+    # buy something: each objective's best feasible change against that rim.
+    gains = {k: -change_pct(r[k], r["fif_mass_" + k]) for k, r in best.items() if r is not None}
+    worth = [k for k, v in gains.items() if v >= WORTH_PCT]
+    if worth:
+        out.append("Against a plain steel rim of the same mass, the best VIF designs gain at least "
+                   f"{WORTH_PCT:g} % in: " + ", ".join(f"{NAMES[k]} ({gains[k]:.1f} %)"
+                                                       for k in worth)
+                   + "; a VIF is worth its moving parts on this genset only if that objective "
+                   "is the one that matters (the table above gives what each costs in the others).")
+    else:
+        out.append("Against a plain steel rim of the same mass no feasible VIF design gains "
+                   f"{WORTH_PCT:g} % or more in any objective (best: "
+                   + ", ".join(f"{NAMES[k]} {v:+.1f} %" for k, v in gains.items())
+                   + "): on this genset the VIF is not worth its sliders and springs.")
+    out.append("No smoke limiter is modelled, so the dips are, if anything, on the small side "
+               "for every flywheel.")
+    return out
