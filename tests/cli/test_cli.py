@@ -147,6 +147,7 @@ DIR_COMMANDS = {
     "figures": ["figures", "--only", "fig9", "--backend", "ode", "--set", "sim.duration=0.1"],
     "sweep": ["sweep", "--param", "springs.k_s=50000,60000", "--set", "sim.duration=0.1"],
     "report": ["report", "--quick"],
+    "explore": ["explore", "--lift-off", "0", "--full-out", "1.15", "--material", "steel"],
 }
 FILE_COMMANDS = {
     "params": (["params"], ".toml"),

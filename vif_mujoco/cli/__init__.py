@@ -23,7 +23,8 @@ import threading
 from ..errors import Interrupted, ParamError, SimulationError, VifError
 
 #: Subcommand modules, in the order of ``vif-mujoco --help``.
-COMMANDS = ("simulate", "params", "fig9", "render", "view", "figures", "sweep", "report")
+COMMANDS = ("simulate", "params", "fig9", "render", "view", "figures", "sweep", "explore",
+            "report")
 
 
 class Parser(argparse.ArgumentParser):

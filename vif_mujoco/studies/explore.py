@@ -1,0 +1,128 @@
+"""A design exploration as a study on disk: ``design.csv``, its maps and Pareto front.
+
+:func:`explore` runs :func:`vif_mujoco.studies.design.plan` (each design and its two fixed
+flywheels in the three genset scenarios) as one study, and writes
+
+- ``DIR/design.csv``: one row per VIF design (its parameters, objectives, the baselines',
+  the constraints, ``feasible``, ``pareto``);
+- ``DIR/baselines.csv``: the fixed flywheels' objectives per slider material;
+- ``DIR/design_maps.png`` and ``DIR/design_pareto.png``;
+- ``DIR/verify.json`` with the compiled backend's MuJoCo check.
+
+Like a sweep it keeps every finished run in ``DIR/explore.journal.jsonl`` at once, so an
+interrupted exploration keeps its runs and ``resume`` runs only the rest.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import signal
+from collections.abc import Sequence
+from pathlib import Path
+
+from ..errors import Interrupted, LostRunsError
+from ..outputs import Staging, prepare_study_dir
+from . import design, design_plots, verify
+from .journal import Journal, identity
+from .runner import run_jobs
+
+JOURNAL = "explore.journal.jsonl"
+#: Every file an exploration writes (glob patterns), and what marks its directory.
+EXPLORE_FILES = ("design.csv", "baselines.csv", "design_maps.png", "design_pareto.png",
+                 "verify.json", JOURNAL)
+EXPLORE_MARKERS = ("design.csv", JOURNAL)
+
+
+def _cell(v) -> str:
+    if isinstance(v, float):
+        return "inf" if v == math.inf else ("" if math.isnan(v) else repr(v))
+    return str(v)
+
+
+def rows_csv(rows: Sequence[dict]) -> str:
+    """Rows of dicts as CSV text, the columns in first-seen order (``nan`` left empty)."""
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c, "")) for c in cols])
+    return buf.getvalue()
+
+
+def baseline_rows(ex: design.Exploration) -> list[dict]:
+    """The fixed flywheels' objectives, one row per ``(baseline, rho_s)``."""
+    return [{"baseline": b, "rho_s": rho, **obj} for (b, rho), obj in ex.baselines.items()]
+
+
+def explore(out: str | Path, *, engine: str = "genset-44kw",
+            grid: design.DesignGrid | None = None, overrides: Sequence[str] = (),
+            backend: str = "compiled", workers: int | None = None, executor=None,
+            progress: bool = True, verify_count: int = 0, resume: bool = False,
+            overwrite: bool = False) -> design.Exploration:
+    """Run a design exploration and write its table, figures and check into ``out``.
+
+    Args:
+        out: output directory.
+        engine: engine preset.
+        grid: the designs (default :class:`~vif_mujoco.studies.design.DesignGrid`).
+        overrides: ``KEY=VALUE`` parameter overrides on every run.
+        backend: see :data:`vif_mujoco.studies.runner.BACKENDS`.
+        workers: parallel workers (default: all cores).
+        executor: a ``concurrent.futures`` executor (e.g. Dask's); default a process pool.
+        progress: progress bar on stderr.
+        verify_count: with the compiled backend, runs verified on MuJoCo
+            (:mod:`vif_mujoco.studies.verify`).
+        resume: finish the exploration in ``out`` (same arguments).
+        overwrite: replace an exploration in ``out`` (its files only).
+
+    Returns:
+        The :class:`~vif_mujoco.studies.design.Exploration`.
+
+    Raises:
+        ParamError: for a bad preset, override or grid (before any work).
+        OutputError: ``out`` cannot be written or is refused.
+        LostRunsError: if runs were lost to dying workers (the others are kept).
+        Interrupted: on Ctrl-C or SIGTERM, after keeping what finished.
+        VerificationError: if a verified run disagrees with MuJoCo (after writing).
+    """
+    out = Path(out)
+    pl = design.plan(engine, grid, overrides=overrides)
+    resuming = prepare_study_dir(out, what="exploration", markers=EXPLORE_MARKERS,
+                                 files=EXPLORE_FILES, resume=resume, overwrite=overwrite)
+    settings = {"backend": backend, "engine": engine, "overrides": list(overrides)}
+    journal = Journal(out / JOURNAL, identity(pl.jobs, **settings), about=settings,
+                      jobs=pl.jobs, resume=resuming, what="exploration")
+    try:
+        with journal:
+            todo = [j for j in pl.jobs if j.index not in journal.done]
+            run_jobs(todo, backend=backend, workers=workers, executor=executor,
+                     progress=progress, label="explore", on_outcomes=journal.append)
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        raise Interrupted(signum).with_kept(
+            f"kept the {len(journal.done)} finished of {len(pl.jobs)} runs in "
+            f"{out / JOURNAL}", resumable=True) from None
+    outcomes = [journal.done[j.index] for j in pl.jobs]
+    lost = [o for o in outcomes if o.status == "lost"]
+    if lost:
+        raise LostRunsError(f"{len(lost)} of the exploration's runs were lost (their worker "
+                            f"process died each time they ran; {lost[0].error}); the others "
+                            f"are kept in {out / JOURNAL}: run the same command with --resume")
+    ex = design.evaluate(pl, outcomes)
+    checks = []
+    if backend == "compiled" and verify_count > 0:
+        checks = verify.verify(verify.pick(pl.jobs, outcomes, verify_count), workers=workers,
+                               executor=executor)
+    with Staging(out) as st:
+        st.write_text("design.csv", rows_csv(ex.rows))
+        st.write_text("baselines.csv", rows_csv(baseline_rows(ex)))
+        if checks:
+            st.write_text("verify.json", json.dumps(verify.summary(checks), indent=2) + "\n")
+        design_plots.maps(ex).savefig(st.path("design_maps.png"), format="png")
+        design_plots.pareto(ex).savefig(st.path("design_pareto.png"), format="png")
+    verify.raise_if_failed(checks)
+    return ex
