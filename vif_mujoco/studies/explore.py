@@ -23,11 +23,11 @@ import signal
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import Interrupted, LostRunsError
+from ..errors import Interrupted
 from ..outputs import Staging, prepare_study_dir
 from . import design, design_plots, verify
 from .journal import Journal, identity
-from .runner import run_jobs
+from .runner import raise_if_lost, run_jobs
 
 JOURNAL = "explore.journal.jsonl"
 #: Every file an exploration writes (glob patterns), and what marks its directory.
@@ -107,11 +107,7 @@ def explore(out: str | Path, *, engine: str = "genset-44kw",
             f"kept the {len(journal.done)} finished of {len(pl.jobs)} runs in "
             f"{out / JOURNAL}", resumable=True) from None
     outcomes = [journal.done[j.index] for j in pl.jobs]
-    lost = [o for o in outcomes if o.status == "lost"]
-    if lost:
-        raise LostRunsError(f"{len(lost)} of the exploration's runs were lost (their worker "
-                            f"process died each time they ran; {lost[0].error}); the others "
-                            f"are kept in {out / JOURNAL}: run the same command with --resume")
+    raise_if_lost(outcomes, "exploration", out / JOURNAL)
     ex = design.evaluate(pl, outcomes)
     checks = []
     if backend == "compiled" and verify_count > 0:

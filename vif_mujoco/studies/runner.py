@@ -217,6 +217,21 @@ def raise_failure(job: Job, outcome: Outcome) -> None:
     raise cls(f"{job.label}: {outcome.error}")
 
 
+def raise_if_lost(outcomes: Sequence[Outcome], what: str, kept: object) -> None:
+    """Raise :class:`LostRunsError` if any run of a study was lost to dying workers.
+
+    Args:
+        outcomes: the study's outcomes.
+        what: the study, for the message (``"report"``).
+        kept: where its finished runs are kept (a path), for the message.
+    """
+    lost = [o for o in outcomes if o.status == "lost"]
+    if lost:
+        raise LostRunsError(f"{len(lost)} of the {what}'s runs were lost (their worker process "
+                            f"died each time they ran; {lost[0].error}); the others are kept "
+                            f"in {kept}: run the same command with --resume")
+
+
 def run_jobs(jobs: Sequence[Job], *, backend: str = "compiled", workers: int | None = None,
              executor: concurrent.futures.Executor | None = None, keep_results: bool = False,
              with_metrics: bool = True, fail_fast: bool = False, progress: bool = True,

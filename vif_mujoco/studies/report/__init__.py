@@ -21,12 +21,12 @@ import signal
 import time
 from pathlib import Path
 
-from ...errors import Interrupted, LostRunsError
+from ...errors import Interrupted
 from ...outputs import Staging, prepare_study_dir
 from .. import verify
 from ..design import evaluate
 from ..journal import Journal, identity
-from ..runner import run_jobs
+from ..runner import raise_if_lost, run_jobs
 from ..sweep import write_csv
 from . import analysis, genset, genset_plots, plots
 from .claims import paper_claims
@@ -114,11 +114,7 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
             f"{out / 'runs.csv'}", resumable=True) from None
     write_runs()
     outcomes = [journal.done[j.index] for j in plan.jobs]
-    lost = [o for o in outcomes if o.status == "lost"]
-    if lost:
-        raise LostRunsError(f"{len(lost)} of the report's runs were lost (their worker process "
-                            f"died each time they ran; {lost[0].error}); the others are kept "
-                            f"in {out / 'runs.csv'}: run the same command with --resume")
+    raise_if_lost(outcomes, "report", out / "runs.csv")
     runs = Runs(plan, outcomes)
     checks = []
     if backend == "compiled" and verify_count > 0:

@@ -17,6 +17,13 @@ STYLE = {"vif": ("tab:blue", "-"), "fif": ("tab:red", "--"), "fif_mass": ("tab:g
 CYCLES_SHOWN = 2
 
 
+def _runs(runs: Runs, *tag):
+    """``(flywheel, Result, colour, linestyle)`` of each flywheel's kept run of ``tag``."""
+    for fw in FLYWHEELS:
+        if runs.has_result(*tag, fw):
+            yield (fw, runs.result(*tag, fw), *STYLE[fw])
+
+
 def _pct(r, w: np.ndarray) -> np.ndarray:
     return 100.0 * w / r.params.engine.omega_ref
 
@@ -24,11 +31,7 @@ def _pct(r, w: np.ndarray) -> np.ndarray:
 def acceptance(runs: Runs, st: Staging) -> str:
     """Cycle-mean speed and slider radius through the ISO load steps, per flywheel."""
     fig, axes = axes_grid(n=2, ncols=1, w=9.0, h=3.2)
-    for fw in FLYWHEELS:
-        if not runs.has_result(KIND, "acceptance", fw):
-            continue
-        r = runs.result(KIND, "acceptance", fw)
-        colour, ls = STYLE[fw]
+    for fw, r, colour, ls in _runs(runs, KIND, "acceptance"):
         w = cycle_mean_speed(r.time_s, r.omega_rad_s, breaks=r.params.load.times)
         axes[0].plot(r.time_s, _pct(r, w), color=colour, ls=ls, lw=1.2, label=fw)
         if fw == "vif":
@@ -51,11 +54,7 @@ def acceptance(runs: Runs, st: Staging) -> str:
 def irregularity(runs: Runs, st: Staging) -> str:
     """The last engine cycles at rated load: shaft and generator speed, per flywheel."""
     fig, axes = axes_grid(n=2, ncols=2, w=5.6)
-    for fw in FLYWHEELS:
-        if not runs.has_result(KIND, "irregularity", fw):
-            continue
-        r = runs.result(KIND, "irregularity", fw)
-        colour, ls = STYLE[fw]
+    for fw, r, colour, ls in _runs(runs, KIND, "irregularity"):
         t_cycle = CYCLE_ANGLE_RAD / r.params.engine.omega_ref
         m = r.time_s >= r.time_s[-1] - CYCLES_SHOWN * t_cycle
         t = 1e3 * (r.time_s[m] - r.time_s[m][0])
@@ -75,11 +74,7 @@ def irregularity(runs: Runs, st: Staging) -> str:
 def startup(runs: Runs, st: Staging) -> str:
     """Run-up from rest: speed and flywheel inertia, per flywheel."""
     fig, axes = axes_grid(n=2, ncols=2, w=5.6)
-    for fw in FLYWHEELS:
-        if not runs.has_result(KIND, "startup", fw):
-            continue
-        r = runs.result(KIND, "startup", fw)
-        colour, ls = STYLE[fw]
+    for fw, r, colour, ls in _runs(runs, KIND, "startup"):
         axes[0].plot(r.time_s, r.omega_rad_s, color=colour, ls=ls, lw=1.2, label=fw)
         # The whole shaft's inertia: the rim of the VIF's mass is in J_DE (design module).
         axes[1].plot(r.time_s, r.params.engine.J_DE + r.J_vif_kgm2, color=colour, ls=ls,
@@ -115,11 +110,7 @@ def pareto(g: GensetStudy, st: Staging) -> str:
 def profile(runs: Runs, st: Staging) -> str:
     """Cycle-mean speed under the measured load profile, per flywheel, with the load."""
     fig, axes = axes_grid(n=2, ncols=1, w=9.0, h=3.0)
-    for fw in FLYWHEELS:
-        if not runs.has_result(PROFILE_KIND, fw):
-            continue
-        r = runs.result(PROFILE_KIND, fw)
-        colour, ls = STYLE[fw]
+    for fw, r, colour, ls in _runs(runs, PROFILE_KIND):
         w = cycle_mean_speed(r.time_s, r.omega_rad_s, breaks=r.params.load.times)
         axes[0].plot(r.time_s, _pct(r, w), color=colour, ls=ls, lw=1.2, label=fw)
         if fw == "vif":
