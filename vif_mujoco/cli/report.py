@@ -48,12 +48,11 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     """Add the ``report`` subcommand."""
-    from ..studies.report.plan import QUICK_S
-
     sp = add_command(sub, "report", run, SUMMARY, DESCRIPTION)
     sp.add_argument("--out", required=True, metavar="DIR", help="output directory")
     sp.add_argument("--quick", action="store_true",
-                    help=f"runs of {QUICK_S:g} s and thinned sweeps (for tests; a few seconds)")
+                    help="shortened runs of the paper's engine and thinned sweeps and design "
+                         "grid (for tests; about 10 s; the numbers are not the full report's)")
     sp.add_argument("--load-profile", metavar="FILE.csv",
                     help="a measured load profile (time_s,T_load_Nm; linear between points, a "
                          "repeated time a step) to run genset-44kw under too, VIF against FIF, "

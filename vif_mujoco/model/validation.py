@@ -49,6 +49,10 @@ def _field_types(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
+#: Field types whose values need nothing done when they already have the type.
+_PLAIN = (float, bool, str)
+
+
 def _coerce_fields(section: str, obj: Any) -> None:
     """Check every field of a section against its annotation, storing Python values.
 
@@ -74,7 +78,8 @@ def _coerce(name: str, ftype: Any, value: Any) -> Any:
     Integers are accepted for floats, numpy scalars like Python numbers, numpy arrays and
     tuples like lists. The value itself is returned when it already has the type.
     """
-    origin = typing.get_origin(ftype)
+    if type(value) is ftype and ftype in _PLAIN:  # the common case, first
+        return value
     if ftype is bool:
         if not isinstance(value, bool | np.bool_):
             raise ParamError(f"{name} = {_show(value)}: must be true or false")
@@ -92,7 +97,7 @@ def _coerce(name: str, ftype: Any, value: Any) -> Any:
         if not isinstance(value, str):
             raise ParamError(f"{name} = {_show(value)}: must be a string")
         return value
-    if origin is tuple:
+    if typing.get_origin(ftype) is tuple:
         if isinstance(value, np.ndarray) and value.ndim == 1:
             value = value.tolist()
         if not isinstance(value, list | tuple):

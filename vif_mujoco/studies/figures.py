@@ -37,9 +37,8 @@ from ..errors import ParamError
 from ..model.params import Params
 from ..outputs import Staging, check_dir
 from . import campbell as cb
+from .figure_names import FIGURES
 from .runner import Job, run_jobs
-
-FIGURES = ("fig9", "fig10", "fig11", "fig12", "campbell")
 
 PANEL_SIZE_IN = (6.4, 4.0)  # one panel: 640 x 400 px at DPI, small enough for the gallery
 DPI = 100

@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib  # only for its bundled DejaVu font
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
@@ -29,12 +28,18 @@ GRID = (70, 72, 80)
 
 #: Fraction of the strip's plot height spanned by the load band (room left for the legend).
 LOAD_HEIGHT = 0.85
-_FONT_FILE = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+
+
+def _font_file() -> Path:
+    """Matplotlib's bundled DejaVu font (imported here: matplotlib is slow to import)."""
+    import matplotlib
+
+    return Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
 
 
 def _font(size: int) -> ImageFont.FreeTypeFont:
     try:
-        return ImageFont.truetype(str(_FONT_FILE), size)
+        return ImageFont.truetype(str(_font_file()), size)
     except OSError:  # pragma: no cover - matplotlib always ships it
         return ImageFont.load_default(size)
 
