@@ -215,3 +215,32 @@ def test_run_ise_is_the_sum_of_its_phases():
     assert row["step1_ise_rad2_s"] > 0 and row["step2_ise_rad2_s"] > 0
     assert row["ise_rad2_s"] == pytest.approx(row["step1_ise_rad2_s"] + row["step2_ise_rad2_s"],
                                               rel=1e-12)
+
+
+def test_startup_metrics_of_a_ramp_with_an_overshoot_and_a_starter():
+    # From rest: speed up linearly to 1.05 rated at 1.05 s, down linearly to rated at 2 s, then
+    # rated; the starter gives 100 N m until 0.5 s, the engine 50 N m throughout.
+    t = np.round(np.arange(0.0, 4.0 + DT / 2, DT), 9)
+    w = np.interp(t, [0.0, 1.05, 2.0, 4.0], [0.0, 1.05 * W_REF, W_REF, W_REF])
+    res = make_result(t, w, ([0.0], [0.0]))
+    res.T_de_Nm[:] = 50.0
+    T_st = np.where(t < 0.5, 100.0, 0.0)
+    res.extra["T_starter_Nm"] = T_st
+    m = metrics.startup_metrics(res)  # +-1 % band
+    assert m["startup_reach_s"] == pytest.approx(0.99, abs=TIME_TOL)
+    # Out of the band until the fall passes 1.01 rated: 1.05 + 0.95 * 0.04 / 0.05 s.
+    assert m["startup_settle_s"] == pytest.approx(1.05 + 0.95 * 0.8, abs=TIME_TOL)
+    assert m["startup_overshoot_pct"] == pytest.approx(5.0, abs=1e-9)
+    assert m["starter_engaged_s"] == pytest.approx(0.5, abs=TIME_TOL)
+    # int_0^0.5 100 * W_REF t dt, to one sample's trapezoid across the cut-out.
+    assert m["starter_energy_J"] == pytest.approx(100 * W_REF * 0.5**2 / 2,
+                                                  abs=100 * W_REF * 0.5 * DT)
+    assert m["peak_shaft_torque_Nm"] == pytest.approx(150.0)
+
+
+def test_a_start_that_never_settles_has_no_settling_time():
+    t = np.round(np.arange(0.0, 2.0 + DT / 2, DT), 9)
+    w = np.interp(t, [0.0, 2.0], [0.0, 0.9 * W_REF])
+    m = metrics.startup_metrics(make_result(t, w, ([0.0], [0.0])))
+    assert math.isnan(m["startup_reach_s"]) and math.isnan(m["startup_settle_s"])
+    assert m["starter_engaged_s"] == 0.0 and m["starter_energy_J"] == 0.0
