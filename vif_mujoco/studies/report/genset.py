@@ -11,9 +11,9 @@ runs). The text is :mod:`.genset_text`, the figures :mod:`.plots`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...model import inertia
 from ...model.loads import Load
@@ -25,6 +25,9 @@ from .. import design
 from ..campbell import Campbell, Crossing, campbell
 from ..control import LoopSummary, summarize
 from ..runner import Job
+
+if TYPE_CHECKING:  # plan imports this module
+    from .plan import Runs
 
 #: The genset the report studies.
 ENGINE = "genset-44kw"
@@ -153,9 +156,9 @@ def flywheel_masses(p: Params) -> dict[str, float]:
             "ring_limit_kg": J / fw.R_oro**2, "rim_same_mass_J": inertia.rim_inertia(fw, m)}
 
 
-def study(runs, exploration: design.Exploration, *,
+def study(runs: Runs, exploration: design.Exploration, *,
           profile_load: Load | None = None) -> GensetStudy:
-    """The :class:`GensetStudy` of a report's runs (a :class:`~.plan.Runs`)."""
+    """The :class:`GensetStudy` of a report's runs."""
     p = resolve(ENGINE)
     metrics, status = {}, {}
     for s in SCENARIOS:
@@ -202,9 +205,3 @@ def infeasible_best(ex: design.Exploration, objective: str) -> dict | None:
 def impacts(g: GensetStudy, flywheel: str = "vif") -> dict[str, float]:
     """Slider stop impacts of one flywheel per scenario (``nan``: the run failed)."""
     return {s: g.metrics[(s, flywheel)].get("stop_impacts", math.nan) for s in SCENARIOS}
-
-
-def profile_rows(g: GensetStudy) -> Sequence[list[str]]:
-    """Per step of the measured profile and flywheel: deviation and recovery (for a table)."""
-    return [[fw, *(f"{d:+.3g}" for d in step_values(g.profile[fw], "dev_pct"))]
-            for fw in FLYWHEELS if g.profile.get(fw)]
