@@ -220,3 +220,24 @@ def test_interrupted_report_resumes_to_the_uninterrupted_report(tmp_path, quick_
     # The plotted runs' series came back from disk bit for bit: the claims are the same.
     for name in ("runs.csv", "claims.json"):
         assert (out / name).read_bytes() == (fresh / name).read_bytes(), name
+
+
+# A one-design exploration on MuJoCo (nine runs: the design and its two fixed flywheels in
+# three scenarios), 3 s each so that it stays short and still runs long enough to interrupt.
+EXPLORE = ["explore", "--lift-off", "0", "--full-out", "1.15", "--material", "steel",
+           "--backend", "mujoco", "--set", "sim.duration=3", "--no-progress"]
+
+
+def test_interrupted_exploration_resumes_to_the_uninterrupted_table(tmp_path):
+    fresh = tmp_path / "fresh"
+    assert cli.main([*EXPLORE, "--workers", "1", "--out", str(fresh)]) == 0
+    out = tmp_path / "resumed"
+    proc = _start(tmp_path, *EXPLORE, "--workers", "2", "--out", str(out))
+    _wait_for_rows(proc, out, 1, journal="explore.journal.jsonl")
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=PATIENCE_S)
+    assert proc.returncode == 130 and "--resume" in err, err
+    assert "Traceback" not in err and not (out / "design.csv").exists()
+    assert cli.main([*EXPLORE, "--workers", "2", "--resume", "--out", str(out)]) == 0
+    for name in ("design.csv", "baselines.csv"):
+        assert (out / name).read_bytes() == (fresh / name).read_bytes(), name
