@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from ..errors import ParamError
 from ..model.params import Params
 from ..model.presets import engine_presets, resolve
-from ..model.scenarios import SCENARIOS
+from ..model.scenarios import ACCEPTANCE_STEPS, SCENARIOS, STEP_S
 
 
 def add_command(sub, name: str, run, summary: str, description: str) -> argparse.ArgumentParser:
@@ -97,6 +97,12 @@ def names(text: str, allowed: Sequence[str] | None, what: str) -> list[str]:
     return list(dict.fromkeys(out))
 
 
+#: What a ``--load-profile`` file holds, for the help texts.
+LOAD_PROFILE_FORMAT = ("CSV with the header time_s,T_load_Nm, then one row per point [s, N m]; "
+                       "linear between points, two rows at one time a step, the last value "
+                       "held (or the same as a TOML [load] table, FILE.toml)")
+
+
 def add_param_options(parser: argparse.ArgumentParser, *, engine_list: bool = False) -> None:
     """Add ``--engine``, ``--scenario``, ``--config``, ``--load-profile`` and ``--set``.
 
@@ -115,15 +121,18 @@ def add_param_options(parser: argparse.ArgumentParser, *, engine_list: bool = Fa
     g.add_argument("--scenario", default="fig9", choices=SCENARIOS,
                    help="fig9: the paper's Fig. 9, from rated speed under the load profile "
                         "(default); startup: from rest with no load, the starter cranking "
-                        "(needs starter.T_stall and engine.omega_fire)")
+                        "(needs starter.T_stall and engine.omega_fire); acceptance: ISO "
+                        "8528-5 load steps of engine.T_rated, 0-"
+                        + "-".join(f"{100 * f:g}" for f in ACCEPTANCE_STEPS)
+                        + f" %% then 100-0 %%, each held {STEP_S:g} s; irregularity: steady "
+                        "rated load, recorded every governor sample, for the cyclic "
+                        "irregularity of the firing pulses")
     g.add_argument("--config", metavar="FILE.toml",
                    help="TOML file of parameters (sections flywheel, springs, friction, stops, "
                         "engine, throttle, governor, sim, load); unset keys keep the preset")
     g.add_argument("--load-profile", metavar="FILE.csv",
                    help="load torque profile replacing the [load] of the preset, scenario and "
-                        "config: CSV with the header time_s,T_load_Nm, then one row per point "
-                        "[s, N m]; linear between points, two rows at one time a step, the "
-                        "last value held (or the same as a TOML [load] table, FILE.toml); "
+                        f"config: {LOAD_PROFILE_FORMAT}; "
                         "--set load.* still applies on top")
     g.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter in SI units, e.g. springs.k_s=60000 [N/m], "

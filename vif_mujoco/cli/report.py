@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from .options import (
+    LOAD_PROFILE_FORMAT,
     add_command,
     add_parallel_options,
     add_study_backend_options,
@@ -54,9 +55,8 @@ def register(sub) -> None:
                     help="shortened runs of the paper's engine and thinned sweeps and design "
                          "grid (for tests; about 10 s; the numbers are not the full report's)")
     sp.add_argument("--load-profile", metavar="FILE.csv",
-                    help="a measured load profile (time_s,T_load_Nm; linear between points, a "
-                         "repeated time a step) to run genset-44kw under too, VIF against FIF, "
-                         "in a section of its own")
+                    help="a measured load profile to run genset-44kw under too, VIF against "
+                         f"FIF, in a section of its own: {LOAD_PROFILE_FORMAT}")
     add_study_backend_options(sp)
     add_study_options(sp, "report", "report")
     add_parallel_options(sp)
