@@ -32,6 +32,9 @@ REL_AGREE = 0.05
 # "unchanged / negligible", as the paper uses the words.
 SMALL_SPEED_FRAC = 0.005
 SMALL_R_M = 1e-3
+# "J_vif varies from 0.48 to 0.58": a span of at least this fraction of the paper's 0.10 kg m^2
+# counts as a variation of that size.
+SPAN_AGREE_FRAC = 0.5
 
 
 @dataclass(frozen=True)
@@ -374,7 +377,7 @@ def load_range(c: ClaimContext) -> Claim:
         m = loads.phase_mask(res.time_s, max(t0, t1 - 1.0), t1)  # the phase's last second
         steady.append(float(res.J_vif_kgm2[m].mean()))
     span = max(run["paper"][1] - run["paper"][0], run[genset.ENGINE][1] - run[genset.ENGINE][0])
-    wide = span >= 0.5 * (0.58 - 0.48)
+    wide = span >= SPAN_AGREE_FRAC * (0.58 - 0.48)
     T_max = float(np.max(res.T_load_Nm))
     return Claim(
         "J_vif_over_load", "J_vif varies from 0.48 to 0.58 kg m^2 as the load varies from 0 to "
