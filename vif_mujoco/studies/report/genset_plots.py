@@ -13,6 +13,8 @@ from .plan import Runs
 from .plots import axes_grid, save
 
 STYLE = {"vif": ("tab:blue", "-"), "fif": ("tab:red", "--"), "fif_mass": ("tab:green", "-.")}
+#: The acceptance figure's enlarged window around the first step: before, after [s].
+ZOOM_S = (0.05, 0.6)
 #: How many engine cycles of the irregularity run's end are drawn.
 CYCLES_SHOWN = 2
 
@@ -31,9 +33,14 @@ def _pct(r, w: np.ndarray) -> np.ndarray:
 def acceptance(runs: Runs, st: Staging) -> str:
     """Cycle-mean speed and slider radius through the ISO load steps, per flywheel."""
     fig, axes = axes_grid(n=2, ncols=1, w=9.0, h=3.2)
+    # The flywheels differ by tenths of a per cent: the first dip, enlarged.
+    zoom = axes[0].inset_axes([0.2, 0.12, 0.3, 0.5])
     for fw, r, colour, ls in _runs(runs, KIND, "acceptance"):
         w = cycle_mean_speed(r.time_s, r.omega_rad_s, breaks=r.params.load.times)
         axes[0].plot(r.time_s, _pct(r, w), color=colour, ls=ls, lw=1.2, label=fw)
+        t1 = r.params.load.times[1]
+        near = (r.time_s >= t1 - ZOOM_S[0]) & (r.time_s <= t1 + ZOOM_S[1])
+        zoom.plot(r.time_s[near], _pct(r, w)[near], color=colour, ls=ls, lw=1.2)
         if fw == "vif":
             axes[1].plot(r.time_s, 1e3 * r.r1_m, color=colour, lw=1.0, label="slider 1")
             fwp = r.params.flywheel
@@ -41,6 +48,9 @@ def acceptance(runs: Runs, st: Staging) -> str:
                 axes[1].axhline(1e3 * v, color="black", lw=0.6, ls=":")
                 axes[1].text(r.time_s[0], 1e3 * v, f" {name}", fontsize=7, va="bottom")
             axes[1].set_ylim(0.0, 1.1e3 * fwp.r_max)
+    zoom.set_title("first step", fontsize=7)
+    zoom.tick_params(labelsize=7)
+    zoom.grid(True, alpha=0.3)
     axes[0].set_ylabel("cycle-mean speed [% of rated]")
     axes[0].set_title(f"{ENGINE}: ISO 8528-5 load acceptance and rejection", fontsize=10)
     axes[1].set_ylabel(r"VIF slider radius $r_1$ [mm]")
