@@ -8,8 +8,9 @@ computed in that run; nothing is typed in but the paper's own values, which are 
 ``quick`` shortens the paper's runs to 6 s (the first load step only) and thins the sweeps and
 the genset's design grid, for tests.
 
-The parts: :mod:`.plan` (the runs), :mod:`.claims` (one function per claim of the paper),
-:mod:`.analysis` (the tables as data), :mod:`.plots` (figures), :mod:`.markdown` (the text);
+The parts: :mod:`.plan` (the runs), :mod:`.runs` (their outcomes by tag), :mod:`.claims` (one
+function per claim of the paper), :mod:`.analysis` (the tables as data), :mod:`.plots`
+(figures), :mod:`.markdown` (the text), :mod:`.text` (numbers and tables as Markdown);
 the real genset's study in :mod:`.genset` (runs and data), :mod:`.genset_plots` and
 :mod:`.genset_text`.
 """
@@ -31,7 +32,8 @@ from ..sweep import write_csv
 from . import analysis, genset, genset_plots, plots
 from .claims import paper_claims
 from .markdown import Findings, render_report
-from .plan import SERIES_KINDS, Plan, Runs, build_plan
+from .plan import SERIES_KINDS, Plan, build_plan
+from .runs import Runs
 
 __all__ = ["REPORT_FILES", "REPORT_MARKERS", "Findings", "Plan", "Runs", "build_plan",
            "make_report"]

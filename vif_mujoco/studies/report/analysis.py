@@ -11,7 +11,8 @@ from ...model import inertia, springs
 from ...model.params import Params, to_dict
 from ...model.presets import preset_params, preset_text
 from ..control import closed_loop_eigenvalues, stability_limit_J_DE
-from .plan import CLASS_RANK, Plan, Runs
+from .plan import Plan
+from .runs import CLASS_RANK, Runs
 from .text import fmt
 
 

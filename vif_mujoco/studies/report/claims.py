@@ -22,7 +22,8 @@ from ...model import inertia, loads, springs
 from ...model.params import Params
 from ...model.presets import preset_params
 from . import genset
-from .plan import Plan, Runs
+from .plan import Plan
+from .runs import Runs
 from .text import fmt
 
 # The paper's numbers are read off its plots or given to two digits: a value of ours within

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ...model import inertia
 from ...model.loads import Load
@@ -25,9 +24,7 @@ from .. import design
 from ..campbell import Campbell, Crossing, campbell
 from ..control import LoopSummary, summarize
 from ..runner import Job
-
-if TYPE_CHECKING:  # plan imports this module
-    from .plan import Runs
+from .runs import Runs
 
 #: The genset the report studies.
 ENGINE = "genset-44kw"

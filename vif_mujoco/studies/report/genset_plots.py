@@ -9,8 +9,8 @@ from .. import design_plots
 from ..cyclic import CYCLE_ANGLE_RAD, cycle_mean_speed
 from ..figures import campbell_figure
 from .genset import ENGINE, FLYWHEELS, KIND, PROFILE_KIND, GensetStudy
-from .plan import Runs
 from .plots import axes_grid, save
+from .runs import Runs
 
 STYLE = {"vif": ("tab:blue", "-"), "fif": ("tab:red", "--"), "fif_mass": ("tab:green", "-.")}
 #: The acceptance figure's enlarged window around the first step: before, after [s].

@@ -21,7 +21,8 @@ from .analysis import (
 from .claims import Claim
 from .genset import GensetStudy
 from .genset_text import genset_conclusions, genset_section
-from .plan import ENGINES, QUICK_S, Plan, Runs
+from .plan import ENGINES, QUICK_S, Plan
+from .runs import Runs
 from .text import fmt, table
 
 

@@ -9,13 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from ...backends.results import Result
 from ...model.params import to_dict
 from ...model.presets import preset_params
 from ..design import Plan as DesignPlan
 from ..figures import sweep_values
-from ..metrics import ISO_RANK
-from ..runner import Job, Outcome
+from ..runner import Job
 from . import genset
 
 ENGINES = ("paper", "genset", "genset-light")
@@ -35,8 +33,6 @@ QUICK_S = 6.0  # --quick: 0-3 s no load, 3-6 s the first 280 N m step
 RECORD_PERIOD_S = 0.002
 # Kinds of run whose time series the report plots or reads; the others keep only metrics.
 SERIES_KINDS = ("fig9", "C_F", "C_F_genset", "k_s", "R_sfrtn", genset.KIND, genset.PROFILE_KIND)
-#: Rank of a run's outcome for "which is stricter": a failed run is below every class.
-CLASS_RANK = {"unstable": -1, "invalid": -1, "error": -1, "lost": -1, **ISO_RANK}
 
 
 def _ends(values: Sequence, quick: bool) -> tuple:
@@ -150,34 +146,3 @@ def build_plan(quick: bool = False, load_profile: str | Path | None = None) -> P
     g_design = genset.add_runs(jobs, tags, quick=quick, load_profile=load_profile)
     return Plan(jobs, tags, quick, c_f, k_s, r_sfrtn, j_de, design_j_de, design_mass,
                 design_kappa, g_design, None if load_profile is None else str(load_profile))
-
-
-class Runs:
-    """The outcomes of a plan, looked up by tag."""
-
-    def __init__(self, plan: Plan, outcomes: Sequence[Outcome]):
-        self.outcome = dict(zip(plan.tags, outcomes, strict=True))
-
-    def metrics(self, *tag) -> dict:
-        """Metrics of a run (empty if it failed)."""
-        return self.outcome[tag].metrics
-
-    def result(self, *tag) -> Result:
-        """The Result of a run (KeyError with its error if it failed or was not kept)."""
-        res = self.outcome[tag].result
-        if res is None:
-            raise KeyError(f"run {tag} has no result: {self.outcome[tag].error}")
-        return res
-
-    def has_result(self, *tag) -> bool:
-        """Whether a run's Result was kept (it succeeded and its series is plotted)."""
-        return self.outcome[tag].result is not None
-
-    def iso_class(self, *tag) -> str:
-        """ISO class of a run's whole profile, or its failure status."""
-        o = self.outcome[tag]
-        return o.status if o.status != "ok" else o.metrics["iso_class"]
-
-    def n_failed(self) -> int:
-        """Runs that did not succeed."""
-        return sum(o.status != "ok" for o in self.outcome.values())

@@ -15,7 +15,8 @@ from matplotlib.figure import Figure
 from ...outputs import Staging
 from ..metrics import ISO_CLASSES
 from .analysis import Comparison, DesignSpace
-from .plan import ENGINES, Plan, Runs
+from .plan import ENGINES, Plan
+from .runs import Runs
 
 DPI = 100
 
