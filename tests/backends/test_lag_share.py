@@ -20,6 +20,7 @@ from vif_mujoco.backends.mjcf import DIRECT, actuator_ids, lag_address, physics_
 from vif_mujoco.backends.mujoco_sim import MujocoSim, simulate_mujoco
 from vif_mujoco.model.params import Params
 from vif_mujoco.model.presets import resolve
+from vif_mujoco.model.start import initial_state
 
 BACKENDS = ("mujoco", "ode", "compiled")
 BETA, TAU = 0.29, 0.7  # the genset-44kw preset's turbocharged share and boost time constant
@@ -28,7 +29,7 @@ BETA, TAU = 0.29, 0.7  # the genset-44kw preset's turbocharged share and boost t
 
 # No governor and no speed feedback: Eq. 12 with c = a = 0 is the constant d, which is the
 # command T1 from t = 0; the lag starts where a command T0 held before t = 0 leaves it,
-# L(0) = beta T0 (Params.initial_state patched: the device that gives every backend the same
+# L(0) = beta T0 (model.start's start torque patched: the device that gives every backend the same
 # step). A 1e4 kg m^2 shaft without friction or load keeps its speed. Then exactly
 #     T_shaft(t) = (1 - beta) T1 + beta T1 + beta (T0 - T1) exp(-t/tau)
 #                = T1 - beta (T1 - T0) exp(-t/tau),
@@ -48,14 +49,8 @@ STEP_RTOL = 1e-8
 
 def _stepped(monkeypatch, beta: float, T1: float) -> Params:
     """STEP with the command T1 and the lag starting at beta*T0 (see above)."""
-    original = Params.initial_state
-
-    def initial_state(self, flywheel="vif"):
-        y = original(self, flywheel)
-        y[8] = self.engine.lag_state(T0)
-        return y
-
-    monkeypatch.setattr(Params, "initial_state", initial_state)
+    # The start state's lag is the lag share of the start torque: T0 instead of the command's.
+    monkeypatch.setattr("vif_mujoco.model.start.start_torque", lambda p: T0)
     return STEP.replace(**{"engine.d": T1, "engine.lag_share": beta})
 
 
@@ -151,7 +146,7 @@ def test_only_a_partial_lag_adds_the_direct_motor_and_the_rated_key_holds_d():
 def test_mujoco_starts_with_the_lag_holding_its_share_of_the_start_torque():
     p = LAGGED.replace(**{"engine.lag_share": BETA, "sim.duration": 0.01})
     sim = MujocoSim(p, "vif")
-    y0 = p.initial_state("vif")
+    y0 = initial_state(p, "vif")
     assert sim.data.act[sim._lag] == y0[8] == pytest.approx(BETA * p.engine.d)
     res = sim.run()
     assert res.T_de_Nm[0] == pytest.approx(p.engine.d, rel=1e-12)  # steady: all of it arrives

@@ -24,6 +24,7 @@ from vif_mujoco.backends.ode import Plant
 from vif_mujoco.model import inertia, springs
 from vif_mujoco.model.governor import hold_command
 from vif_mujoco.model.params import ParamError, Params
+from vif_mujoco.model.start import initial_state
 
 # Mass matrix and formulas are the same sums in double precision, only in another order.
 INERTIA_RTOL = 1e-9
@@ -398,7 +399,7 @@ def test_initial_state_reaches_the_joints_of_one_data_and_of_a_batch(flywheel):
         layout |= {"slider_1": (2, 3), "slider_2": (4, 5)}
     assert set(layout) == set(ids)  # every joint of the model is written
     # One MjData: the analytic initial state with a distinct value in every slot.
-    y0 = P.initial_state(flywheel) + np.arange(8) * 1e-3
+    y0 = initial_state(P, flywheel) + np.arange(8) * 1e-3
     d = mujoco.MjData(m)
     set_initial_state(m, d.qpos, d.qvel, y0, flywheel)
     for name, (iq, iv) in layout.items():

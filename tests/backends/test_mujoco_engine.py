@@ -166,7 +166,7 @@ def test_a_step_too_coarse_for_the_orders_is_refused_naming_the_fields(order):
 
 # FIF engine (J1 = J_DE + J_vif_max) and generator J2 = 5 kg m^2 on a coupling of 2e4 N m/rad,
 # undamped: omega_n = sqrt(k_c (1/J1 + 1/J2)) = 65.4 rad/s. The load twists the coupling at
-# t = 0 (Params.initial_state: the twist that carries the first load) and is released after
+# t = 0 (model.start.initial_state: the twist that carries the first load) and is released after
 # one sample; the relative speed omega_gen - omega then rings at omega_n. Its period from the
 # zero crossings, linearly interpolated between 1 ms samples, over 13 periods: the crossing
 # times' error is (omega h)^2/12 of a sample at most, RK4's frequency error (omega h)^4/120,

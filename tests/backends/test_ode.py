@@ -8,6 +8,7 @@ from vif_mujoco.backends.ode import Plant, simulate_ode
 from vif_mujoco.backends.results import SimulationError
 from vif_mujoco.model import inertia, springs
 from vif_mujoco.model.params import Params
+from vif_mujoco.model.start import initial_state
 
 # With rtol = 1e-11 the integrator's own error bounds the drift of invariants well below this.
 INVARIANT_RTOL = 1e-8
@@ -85,7 +86,7 @@ def test_fif_sliders_stay_at_outer_ring():
 
 def test_initial_state_of_fif_uses_outer_ring():
     p = Params()
-    assert p.initial_state("fif")[2] == p.flywheel.r_max
+    assert initial_state(p, "fif")[2] == p.flywheel.r_max
 
 
 def test_unstable_run_stops_with_a_clear_error():

@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 from vif_mujoco import Params
 from vif_mujoco.backends import plant
 from vif_mujoco.model import inertia, springs
+from vif_mujoco.model.start import initial_state
 
 # Every term below is the same arithmetic written twice; only the order of operations differs.
 ROUNDOFF = 1e-12
@@ -45,7 +46,7 @@ def test_order_pulses_are_the_sum_of_cosines_with_the_torque_gain():
 
 
 def test_lag_coupling_and_load_on_the_generator():
-    y = FULL.initial_state("vif")
+    y = initial_state(FULL, "vif")
     y[8], y[9], y[10] = 50.0, -0.01, y[1] - 2.0
     c, dy = _dy(FULL, y, T_de=80.0, T_load=30.0)
     assert dy[8] == pytest.approx((80.0 - 50.0) / 0.05)
@@ -87,7 +88,7 @@ def test_preloaded_sliders_stay_on_the_inner_ring_below_lift_off():
 
 
 def test_the_spindle_stops_push_back_with_the_pad_law():
-    y = FULL.initial_state("vif")
+    y = initial_state(FULL, "vif")
     y[6], y[7] = 0.0105, 0.02  # 0.5 mm past x_max, moving out
     _, dy = _dy(FULL, y, u=0.0)
     t = FULL.throttle
@@ -112,7 +113,7 @@ def test_a_partial_lag_feeds_its_share_and_passes_the_rest_at_once():
     # beta = 0.29: the shaft gets (1 - beta) T_cmd + L, the lag beta T_cmd, rising with tau_T
     # (0.05 s) while beta T_cmd >= L, falling with tau_T_down (0.01 s) below.
     p = FULL.replace(**{"engine.lag_share": 0.29, "engine.tau_T_down": 0.01})
-    y = p.initial_state("vif")
+    y = initial_state(p, "vif")
     y[8], y[9], y[10] = 50.0, -0.01, y[1] - 2.0
     for T_de, tau in ((80.0, 0.01), (300.0, 0.05)):
         c, dy = _dy(p, y, T_de=T_de, T_load=30.0)

@@ -14,6 +14,7 @@ from vif_mujoco.model.governor import (
     starter_torque,
     uses_engine_limits,
 )
+from vif_mujoco.model.start import initial_state
 
 P = Params()
 RATED = P.engine.omega_ref
@@ -99,7 +100,7 @@ def test_a_lag_share_outside_zero_to_one_is_one_line_naming_it(value):
 
 def test_the_lag_starts_holding_its_share_of_the_start_torque():
     p = P.replace(**{"engine.tau_T": 0.5, "engine.lag_share": 0.29})
-    assert p.initial_state()[8] == pytest.approx(0.29 * start_torque(p), rel=1e-15)
+    assert initial_state(p)[8] == pytest.approx(0.29 * start_torque(p), rel=1e-15)
     whole = P.replace(**{"engine.tau_T": 0.5})
-    assert whole.engine.lag_share == 1.0 and whole.initial_state()[8] == start_torque(whole)
+    assert whole.engine.lag_share == 1.0 and initial_state(whole)[8] == start_torque(whole)
     assert P.replace(**{"engine.lag_share": 0.29}).n_states == 8  # no lag: no lag state

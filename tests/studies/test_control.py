@@ -82,7 +82,7 @@ def test_margins_bracket_the_simulated_edge():
 # genset-44kw made linear about its rated point: no firing pulses, a rigid coupling, no
 # starter, one time constant both ways (the linear model takes the build-up lag), no load. It
 # starts D rad/s above rated with everything in the steady state of that speed
-# (Params.initial_state): the lag at its share of Eq. 12's torque, the delay lines full, the
+# (model.start.initial_state): the lag at its share of Eq. 12's torque, the delay lines full, the
 # integral zero. The linear model's state then is domega = D, dL = beta c D, e_prev = -D, the
 # u-line -Kp D, the T-line c D, and F^k of it is the speed at sample k.
 SMALL = {"engine.orders": [], "engine.order_torques": [], "engine.order_phases": [],

@@ -35,6 +35,7 @@ from ..errors import SimulationError
 from ..model.governor import Governor, uses_engine_limits
 from ..model.params import Params
 from ..model.schedule import Schedule
+from ..model.start import initial_state
 from .mjcf import actuator_ids, joint_ids, physics_model, set_initial_state
 from .results import Recorder, Result, unstable_error
 
@@ -166,7 +167,7 @@ def _run_group(params: list[Params], flywheel: str, nthread: int, sched: Schedul
     b.set_models(models)
     b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-    y0 = np.stack([p.initial_state(flywheel) for p in ps])
+    y0 = np.stack([initial_state(p, flywheel) for p in ps])
     set_initial_state(m0, qpos, qvel, y0, flywheel)
     vif = flywheel == "vif"
     if vif:

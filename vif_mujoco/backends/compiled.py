@@ -36,6 +36,7 @@ from ..model import governor as gov_math
 from ..model.governor import hold_command
 from ..model.params import STATE, Params
 from ..model.schedule import Schedule
+from ..model.start import initial_state
 from . import plant
 from .results import Recorder, Result, extra_columns, unstable_error
 
@@ -260,7 +261,7 @@ def _run_group(ps: list[Params], flywheel: str, sched: Schedule,
     width = max(1, max(len(p.engine.T_max_omega) for p in ps))
     curve_w, curve_T = np.zeros((n, width)), np.zeros((n, width))
     for i, p in enumerate(ps):
-        y0 = p.initial_state(flywheel)
+        y0 = initial_state(p, flywheel)
         states[i, :len(y0)] = y0
         curve = p.engine.T_max_omega
         curve_w[i, :len(curve)], curve_T[i, :len(curve)] = curve, p.engine.T_max_curve

@@ -522,8 +522,8 @@ def set_initial_state(model: mujoco.MjModel, qpos: np.ndarray, qvel: np.ndarray,
         model: the compiled model (for the joint addresses).
         qpos: ``MjData.qpos`` ``(nq,)`` or a batch's ``(n, nq)`` array; written in place.
         qvel: ``MjData.qvel`` ``(nv,)`` or a batch's ``(n, nv)`` array; written in place.
-        y0: :meth:`Params.initial_state` layout ``[theta, omega, r1, v1, r2, v2, x_tvs,
-            v_tvs]``, ``(8,)`` or ``(n, 8)`` matching ``qpos``; with the engine physics'
+        y0: :func:`~vif_mujoco.model.start.initial_state` layout ``[theta, omega, r1, v1, r2, v2,
+            x_tvs, v_tvs]``, ``(8,)`` or ``(n, 8)`` matching ``qpos``; with the engine physics'
             states ``[..., L, theta_gen, omega_gen]`` (11 long), the generator's joint
             (if the model has one) gets the last two.
         flywheel: ``"vif"`` (slider joints written too) or ``"fif"`` (welded sliders).

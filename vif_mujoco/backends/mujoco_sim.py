@@ -32,6 +32,7 @@ from ..model import loads
 from ..model.governor import Governor
 from ..model.params import Params
 from ..model.schedule import Schedule
+from ..model.start import initial_state
 from . import plant
 from .mjcf import (
     DIRECT,
@@ -124,7 +125,7 @@ class MujocoSim:
         """
         d = self.data
         mujoco.mj_resetData(self.model, d)
-        y0 = self.params.initial_state(self.flywheel)
+        y0 = initial_state(self.params, self.flywheel)
         set_initial_state(self.model, d.qpos, d.qvel, y0, self.flywheel, d.act)
         self.governor.reset(y0[1])
         self.recorder = Recorder(self._n_records, self._extra)

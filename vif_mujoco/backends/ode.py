@@ -18,6 +18,7 @@ from scipy.integrate import solve_ivp
 from ..model.governor import Governor
 from ..model.params import STATE, Params
 from ..model.schedule import Schedule
+from ..model.start import initial_state
 from . import plant as plant_math
 from .results import Recorder, Result, extra_columns, fail_unstable
 
@@ -51,7 +52,8 @@ def simulate_ode(p: Params, flywheel: str = "vif", y0: np.ndarray | None = None)
     Args:
         p: parameters.
         flywheel: ``"vif"`` or ``"fif"``.
-        y0: optional initial state ``(p.n_states,)`` overriding :meth:`Params.initial_state`.
+        y0: optional initial state ``(p.n_states,)`` overriding
+            :func:`~vif_mujoco.model.start.initial_state`.
 
     Returns:
         The recorded :class:`Result` (samples every ``sim.record_period``).
@@ -65,7 +67,7 @@ def simulate_ode(p: Params, flywheel: str = "vif", y0: np.ndarray | None = None)
     sched = Schedule.of(p)
     Ts, n, every = sched.Ts, sched.n_steps, sched.every
     load = sched.load_steps(p)
-    y = p.initial_state(flywheel) if y0 is None else np.asarray(y0, dtype=float)
+    y = initial_state(p, flywheel) if y0 is None else np.asarray(y0, dtype=float)
     gov.reset(y[1])
     extra = extra_columns(p)
     rec = Recorder(sched.n_records, extra)

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import tomli_w
 
 from ..errors import ParamError
@@ -27,7 +26,6 @@ from .validation import (  # noqa: F401 - the limits are part of this module's i
     MAX_RECORDS,
     MAX_SAMPLES,
     MAX_STEPS,
-    _coerce_fields,
     check_sizes,
     check_value,
     decode,
@@ -41,6 +39,7 @@ __all__ = ["SECTIONS", "STATE", "Params", "ParamError", "check_value", "decode",
 
 
 from .sections import (  # noqa: F401 - re-exported: Params is built from these
+    SECTIONS,
     Driveline,
     Engine,
     Flywheel,
@@ -73,21 +72,6 @@ N_BASE_STATES = 8
 #: to 4 (a four-cylinder's 2 and 4), 0.53 ms up to 6 (a six-cylinder's 3 and 6), 0.35 ms up
 #: to 9.
 ORDER_STEP_LIMIT = 0.5
-
-SECTIONS = {
-    "flywheel": Flywheel,
-    "springs": Springs,
-    "friction": Friction,
-    "stops": Stops,
-    "engine": Engine,
-    "throttle": Throttle,
-    "governor": GovernorSettings,
-    "sim": Sim,
-    "load": Load,
-    "driveline": Driveline,
-    "starter": Starter,
-}
-
 
 @dataclass(frozen=True)
 class Params:
@@ -201,13 +185,6 @@ class Params:
         return self.engine.x0 if self.sim.x_tvs0 == -1.0 else self.sim.x_tvs0
 
     @property
-    def r0(self) -> float:
-        """Initial VIF slider radius [m]: ``sim.r0``, or the equilibrium at :attr:`omega0`."""
-        from .springs import r_eq  # springs builds on this module
-
-        return self.sim.r0 or float(r_eq(self, self.omega0))
-
-    @property
     def n_states(self) -> int:
         """How many states are integrated, the first ones of :data:`STATE`.
 
@@ -216,33 +193,6 @@ class Params:
         """
         extended = self.engine.tau_T > 0 or self.driveline.flexible
         return len(STATE) if extended else N_BASE_STATES
-
-    def initial_state(self, flywheel: str = "vif") -> np.ndarray:
-        """The start state every backend begins from, in the layout of :data:`STATE`.
-
-        Every sentinel is resolved here (``sim.omega0 = -1``: rated speed; ``sim.r0 = 0``: the
-        sliders' equilibrium at that speed; ``sim.x_tvs0 = -1``: the rated throttle); the FIF's
-        sliders sit at ``r_max``.
-
-        Args:
-            flywheel: ``"vif"`` or ``"fif"``.
-
-        Returns:
-            ``(n_states,)`` array ``[theta, omega, r1, v1, r2, v2, x_tvs, v_tvs]`` [rad, rad/s,
-            m, m/s, m, m/s, m, m/s], then ``[L, theta_gen, omega_gen]`` [N m, rad, rad/s]
-            if :attr:`n_states` says so: the engine delivering the governor's steady torque
-            (``L``, the lagged part of it, ``engine.lag_share`` times it: :data:`STATE`), the
-            coupling twisted by the first load, the generator at the shaft's speed.
-        """
-        r0 = self.flywheel.r_max if flywheel == "fif" else self.r0
-        y = [0.0, self.omega0, r0, 0.0, r0, 0.0, self.x_tvs0, 0.0]
-        if self.n_states > N_BASE_STATES:
-            from .governor import start_torque  # governor builds on this module
-
-            d = self.driveline
-            twist = -self.load.torques[0] / d.k_c if d.flexible else 0.0
-            y += [self.engine.lag_state(start_torque(self)), twist, self.omega0]
-        return np.array(y)
 
     # --- editing and files ----------------------------------------------------------------------
     def replace(self, **overrides: Any) -> Params:

@@ -33,8 +33,8 @@ import re
 from pathlib import Path
 
 from ..errors import ParamError
+from .coerce import MAX_LOAD_POINTS
 from .params import Load, read_toml
-from .validation import MAX_LOAD_POINTS
 
 #: The CSV header, one column name per field.
 CSV_HEADER = ("time_s", "T_load_Nm")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ParamError
-from .validation import MAX_LOAD_POINTS, _coerce_fields
+from .coerce import MAX_LOAD_POINTS, coerce_fields
 
 
 def _check(section: str, obj: Any, positive=(), nonneg=(), finite_all=True,
@@ -21,7 +21,7 @@ def _check(section: str, obj: Any, positive=(), nonneg=(), finite_all=True,
 
     Fields named in ``unbounded`` may be infinite (a limit that is not there), never nan.
     """
-    _coerce_fields(section, obj)
+    coerce_fields(section, obj)
     for f in dataclasses.fields(obj):
         v = getattr(obj, f.name)
         if isinstance(v, bool) or not isinstance(v, int | float):
@@ -505,7 +505,7 @@ class Load:
     interpolation: str = "step"
 
     def __post_init__(self):
-        _coerce_fields("load", self)
+        coerce_fields("load", self)
         if len(self.times) == 0 or len(self.times) != len(self.torques):
             raise ParamError(
                 f"load.times ({len(self.times)} values) and load.torques "
@@ -555,6 +555,17 @@ class Load:
 INTERPOLATIONS = ("step", "linear")
 
 
-#: The state every backend starts from and the analytic backends integrate: shaft angle and speed,
-#: the two slider radii and radial speeds, the throttle spindle's position and speed; then, only
-#: where a torque lag or a flexible coupling needs them (:attr:`Params.n_states`), the torque the
+#: Every section by its name in files and dotted keys, in file order.
+SECTIONS = {
+    "flywheel": Flywheel,
+    "springs": Springs,
+    "friction": Friction,
+    "stops": Stops,
+    "engine": Engine,
+    "throttle": Throttle,
+    "governor": GovernorSettings,
+    "sim": Sim,
+    "load": Load,
+    "driveline": Driveline,
+    "starter": Starter,
+}

@@ -40,6 +40,7 @@ from ..backends import plant
 from ..model import inertia
 from ..model.params import N_BASE_STATES, Params
 from ..model.springs import lift_off_speed, r_eq
+from ..model.start import initial_state
 from .campbell_formulas import (  # noqa: F401 - part of this module's interface
     FREE,
     IN_PHASE,
@@ -156,7 +157,7 @@ def steady_state(p: Params, omega: float, flywheel: str = "vif") -> SteadyState:
         else:
             r = brentq(lambda x: _accel(c, omega, x), lo, hi, xtol=1e-15, rtol=1e-15)
     T_de = p.friction.C_F * omega
-    y = p.initial_state(flywheel).copy()
+    y = initial_state(p, flywheel).copy()
     y[:6] = [0.0, omega, r, 0.0, r, 0.0]
     if len(y) > N_BASE_STATES:  # the extended layout: torque lag and generator
         y[8], y[_THG], y[_WG] = p.engine.lag_state(T_de), 0.0, omega
