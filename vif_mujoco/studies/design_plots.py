@@ -39,6 +39,14 @@ def change_pct(vif: float, fif: float) -> float:
     return 100.0 * (vif - fif) / abs(fif)
 
 
+#: Most tick labels on a map's axis (a denser grid labels every second or third value).
+MAX_TICKS = 8
+
+
+def _tick_stride(n: int) -> int:
+    return max(1, math.ceil(n / MAX_TICKS))
+
+
 def maps(ex: Exploration) -> Figure:
     """One map per objective (columns) and slider material (rows) over the two speeds.
 
@@ -50,7 +58,8 @@ def maps(ex: Exploration) -> Figure:
     out = sorted({r["full_out"] for r in ex.rows})
     rhos = list(dict.fromkeys(r["rho_s"] for r in ex.rows))
     objs = list(OBJECTIVES)
-    fig = Figure(figsize=(3.6 * len(objs), 3.0 * len(rhos) + 0.6), dpi=100)
+    fig = Figure(figsize=(3.6 * len(objs) + 1.4, 3.0 * len(rhos) + 0.9), dpi=100,
+                 layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(rhos), len(objs), squeeze=False)
     norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0, vmin=-MAP_RANGE_PCT, vmax=MAP_RANGE_PCT)
@@ -74,8 +83,10 @@ def maps(ex: Exploration) -> Figure:
             for a, b in zip(*np.nonzero(bad), strict=True):
                 ax.add_patch(matplotlib.patches.Rectangle((b - 0.5, a - 0.5), 1, 1, fill=False,
                                                           hatch="///", lw=0, alpha=0.6))
-            ax.set_xticks(x, [f"{v:g}" for v in out], fontsize=7)
-            ax.set_yticks(y, [f"{v:g}" for v in lo], fontsize=7)
+            # Every value's cell is drawn; at most MAX_TICKS of them are labelled.
+            sx, sy = _tick_stride(len(out)), _tick_stride(len(lo))
+            ax.set_xticks(x[::sx], [f"{v:g}" for v in out[::sx]], fontsize=7)
+            ax.set_yticks(y[::sy], [f"{v:g}" for v in lo[::sy]], fontsize=7)
             if i == len(rhos) - 1:
                 ax.set_xlabel(r"full-out speed $\omega_{out}/\omega_{ref}$ [-]", fontsize=8)
             if j == 0:
@@ -84,10 +95,10 @@ def maps(ex: Exploration) -> Figure:
             if i == 0:
                 ax.set_title(LABELS[k], fontsize=9)
     if image is not None:
-        fig.colorbar(image, ax=axes, shrink=0.8,
-                     label="VIF against the FIF of its maximum inertia [%] (negative: better)")
-    fig.suptitle(f"{ex.plan.engine}: {len(ex.rows)} VIF designs (hatched: infeasible; dots: "
-                 "Pareto front)", fontsize=10)
+        fig.colorbar(image, ax=axes, shrink=0.9, label="VIF against the FIF [%]")
+    fig.suptitle(f"{ex.plan.engine}: {len(ex.rows)} VIF designs; colour: change against the FIF "
+                 "of the VIF's maximum inertia (green: better); hatched: infeasible; dots: "
+                 "Pareto front", fontsize=9)
     return fig
 
 
