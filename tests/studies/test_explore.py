@@ -73,6 +73,7 @@ def test_the_command_line_runs_it_and_names_the_best_designs(tmp_path, capsys):
     (["--full-out", "x"], "--full-out 'x'"),
     (["--lift-off", "0.9", "--full-out", "0.8"], "no lift_off below any full_out"),
     (["--set", "springs.k_s=-1"], "springs.k_s"),
+    (["--engine", "paper"], "engine 'paper' cannot run the design exploration's startup scenario"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, words):
     assert cli.main(["explore", "--out", str(tmp_path / "x"), *args]) == 2

@@ -231,7 +231,16 @@ def plan(engine: str = "genset-44kw", grid: DesignGrid | None = None, *,
         ParamError: for a bad preset, override or design.
     """
     grid = grid or DesignGrid()
-    bases = {s: resolve(engine, None, overrides, scenario=s) for s in SCENARIOS}
+    bases = {}
+    for s in SCENARIOS:
+        try:
+            bases[s] = resolve(engine, None, overrides, scenario=s)
+        except ParamError as exc:
+            if "--scenario" not in str(exc):
+                raise
+            # The user named no scenario: say which of the exploration's needs what.
+            raise ParamError(f"engine {engine!r} cannot run the design exploration's {s} "
+                             f"scenario: {str(exc).replace(f'--scenario {s} ', '')}") from None
     ds = designs(bases["acceptance"], grid)
     jobs: list[Job] = []
     tags: list[tuple] = []
