@@ -62,6 +62,14 @@ def _probe(directory: Path, shown: str) -> None:
         raise OutputError(f"{shown}: cannot write in {directory} ({exc.strerror})") from None
 
 
+def _writable_ancestor(p: Path, shown: str) -> None:
+    """Check that the nearest existing ancestor of ``p`` (or ``p``) is a writable directory."""
+    anc = _nearest_existing(p)
+    if not anc.is_dir():
+        raise OutputError(f"{shown}: {anc} is a file, not a directory")
+    _probe(anc, shown)
+
+
 def check_dir(path: str | os.PathLike, *, option: str = "--out",
               files: Iterable[str] = ()) -> Path:
     """Check that ``path`` is, or can be made, a directory this process can write into.
@@ -87,12 +95,9 @@ def check_dir(path: str | os.PathLike, *, option: str = "--out",
         raise OutputError(f"{shown}: an empty path; give a directory")
     p = Path(text)
     try:
-        anc = _nearest_existing(p)
-        if anc == p and not p.is_dir():
+        if p.exists() and not p.is_dir():
             raise OutputError(f"{shown}: exists and is not a directory")
-        if not anc.is_dir():
-            raise OutputError(f"{shown}: {anc} is a file, not a directory")
-        _probe(anc, shown)
+        _writable_ancestor(p, shown)
         for rel in files:
             q = p
             parts = Path(rel).parts
@@ -143,10 +148,7 @@ def check_file(path: str | os.PathLike, *, option: str = "--out",
             raise OutputError(f"{shown}: the file name must end in {', '.join(allowed)}")
     parent = p.parent
     try:
-        anc = _nearest_existing(parent)
-        if not anc.is_dir():
-            raise OutputError(f"{shown}: {anc} is a file, not a directory")
-        _probe(anc, shown)
+        _writable_ancestor(parent, shown)
     except OSError as exc:
         raise OutputError(f"{shown}: {exc.strerror or exc}") from None
     return p

@@ -28,26 +28,24 @@ def add_command(sub, name: str, run, summary: str, description: str) -> argparse
     return parser
 
 
-def positive_int(text: str) -> int:
-    """Argparse type: a whole number >= 1."""
+def _whole_number(text: str, least: int) -> int:
     try:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{n} must be >= 1")
+    if n < least:
+        raise argparse.ArgumentTypeError(f"{n} must be >= {least}")
     return n
+
+
+def positive_int(text: str) -> int:
+    """Argparse type: a whole number >= 1."""
+    return _whole_number(text, 1)
 
 
 def nonnegative_int(text: str) -> int:
     """Argparse type: a whole number >= 0."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"{n} must be >= 0")
-    return n
+    return _whole_number(text, 0)
 
 
 def workers_count(text: str) -> int:

@@ -237,8 +237,18 @@ def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
     """
     path = Path(path)
     where = f"{what} {path}"
+    text = read_text(path, where)
     try:
-        raw = path.read_bytes()
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParamError(f"{where}: not valid TOML ({exc})") from None
+    return decode(data, where)
+
+
+def read_text(path: str | Path, where: str) -> str:
+    """A file's text; missing, unreadable or not UTF-8 is a ParamError beginning ``where``."""
+    try:
+        raw = Path(path).read_bytes()
     except FileNotFoundError:
         raise ParamError(f"{where}: no such file") from None
     except IsADirectoryError:
@@ -246,15 +256,10 @@ def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
     except OSError as exc:
         raise ParamError(f"{where}: {exc.strerror or exc}") from None
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ParamError(f"{where}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} at "
                          f"offset {exc.start})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParamError(f"{where}: not valid TOML ({exc})") from None
-    return decode(data, where)
 
 
 def load_toml(path: str | Path) -> Params:

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from ..errors import ParamError
 from .coerce import MAX_LOAD_POINTS
-from .params import Load, read_toml
+from .params import Load, read_text, read_toml
 
 #: The CSV header, one column name per field.
 CSV_HEADER = ("time_s", "T_load_Nm")
@@ -49,20 +49,7 @@ def _where(path: str | Path, line: int | None = None) -> str:
 
 def _read_text(path: Path) -> str:
     """The file as text; unreadable or not UTF-8 is a ParamError naming it."""
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ParamError(f"{_where(path)}: no such file") from None
-    except IsADirectoryError:
-        raise ParamError(f"{_where(path)}: is a directory") from None
-    except OSError as exc:
-        raise ParamError(f"{_where(path)}: {exc.strerror or exc}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParamError(f"{_where(path)}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} "
-                         f"at offset {exc.start})") from None
-    return text.removeprefix("\ufeff")  # a byte-order mark, as spreadsheets write
+    return read_text(path, _where(path)).removeprefix("\ufeff")  # a BOM, as spreadsheets write
 
 
 def _number(text: str, column: str, path: Path, line: int) -> float:

@@ -84,12 +84,17 @@ def scenario_layer(name: str, probe: dict) -> dict:
     return {}
 
 
+def missing_for(p: Params, name: str) -> list[str]:
+    """What the engine of ``p`` lacks to run scenario ``name`` (empty: nothing)."""
+    if name != "startup":
+        return []
+    return [f for f, ok in (("starter.T_stall > 0", p.starter.fitted),
+                            ("engine.omega_fire > 0", p.engine.omega_fire > 0)) if not ok]
+
+
 def check_scenario(p: Params, name: str) -> None:
     """Raise :class:`ParamError` if the engine of ``p`` cannot run scenario ``name``."""
-    if name != "startup":
-        return
-    missing = [f for f, ok in (("starter.T_stall > 0", p.starter.fitted),
-                               ("engine.omega_fire > 0", p.engine.omega_fire > 0)) if not ok]
+    missing = missing_for(p, name)
     if missing:
         raise ParamError(f"--scenario startup needs {' and '.join(missing)} (the engine cannot "
                          "start itself from rest otherwise)")

@@ -43,7 +43,9 @@ from ..errors import ParamError
 from ..model import inertia
 from ..model.params import Params, to_dict
 from ..model.presets import resolve
+from ..model.scenarios import missing_for
 from ..model.springs import natural_length
+from .metrics import step_values
 from .runner import Job, Outcome
 
 #: The scenarios each design runs.
@@ -184,6 +186,16 @@ def designs(p: Params, grid: DesignGrid) -> list[Design]:
     return out
 
 
+def flywheel_run(flywheel: str, p: Params) -> tuple[str, tuple[tuple[str, float], ...]]:
+    """The backend flywheel and parameter overrides that run one of ``vif`` and :data:`BASELINES`.
+
+    ``fif_mass`` is the FIF with the engine inertia of :func:`mass_matched_J_DE`.
+    """
+    if flywheel == "fif_mass":
+        return "fif", (("engine.J_DE", mass_matched_J_DE(p)),)
+    return flywheel, ()
+
+
 def mass_matched_J_DE(p: Params) -> float:
     """Engine inertia that makes ``p``'s FIF the steel rim of the VIF's mass [kg m^2].
 
@@ -231,16 +243,14 @@ def plan(engine: str = "genset-44kw", grid: DesignGrid | None = None, *,
         ParamError: for a bad preset, override or design.
     """
     grid = grid or DesignGrid()
-    bases = {}
-    for s in SCENARIOS:
-        try:
-            bases[s] = resolve(engine, None, overrides, scenario=s)
-        except ParamError as exc:
-            if "--scenario" not in str(exc):
-                raise
-            # The user named no scenario: say which of the exploration's needs what.
+    p0 = resolve(engine, None, overrides)
+    for s in SCENARIOS:  # the user named no scenario: say which of the exploration's needs what
+        missing = missing_for(p0, s)
+        if missing:
             raise ParamError(f"engine {engine!r} cannot run the design exploration's {s} "
-                             f"scenario: {str(exc).replace(f'--scenario {s} ', '')}") from None
+                             f"scenario: needs {' and '.join(missing)} (the engine cannot "
+                             "start itself from rest otherwise)")
+    bases = {s: resolve(engine, None, overrides, scenario=s) for s in SCENARIOS}
     ds = designs(bases["acceptance"], grid)
     jobs: list[Job] = []
     tags: list[tuple] = []
@@ -254,8 +264,9 @@ def plan(engine: str = "genset-44kw", grid: DesignGrid | None = None, *,
     for s, base in bases.items():
         for rho in grid.rho_s:
             q = base.replace(**{"flywheel.rho_s": rho})
-            add((s, "fif", rho), "fif", q, ())
-            add((s, "fif_mass", rho), "fif", q, (("engine.J_DE", mass_matched_J_DE(q)),))
+            for b in BASELINES:
+                fw, values = flywheel_run(b, q)
+                add((s, b, rho), fw, q, values)
         for d in ds:
             add((s, "vif", d.index), "vif", base, d.values)
     limit = grid.spring_limit_N or DEFAULT_SPRING_LIMIT_N
@@ -263,12 +274,16 @@ def plan(engine: str = "genset-44kw", grid: DesignGrid | None = None, *,
 
 
 def _step_values(m: dict, key: str, increase: bool) -> list[float]:
-    out, i = [], 1
-    while f"step{i}_{key}" in m:
-        if (m[f"step{i}_T_after_Nm"] > m[f"step{i}_T_before_Nm"]) == increase:
-            out.append(m[f"step{i}_{key}"])
-        i += 1
-    return out
+    ups = [a > b for a, b in zip(step_values(m, "T_after_Nm"), step_values(m, "T_before_Nm"),
+                                 strict=True)]
+    return [v for v, up in zip(step_values(m, key), ups, strict=True) if up == increase]
+
+
+def change_pct(vif: float, fif: float) -> float:
+    """The VIF's change of an objective against the FIF's [%]; negative: the VIF is better."""
+    if not (math.isfinite(vif) and math.isfinite(fif)) or fif == 0:
+        return math.nan
+    return 100.0 * (vif - fif) / abs(fif)
 
 
 def objectives(acc: dict, irr: dict, start: dict) -> dict[str, float]:

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .design import MATERIALS, OBJECTIVES, Exploration
+from .design import MATERIALS, OBJECTIVES, Exploration, change_pct
 
 #: Axis labels of the objectives.
 LABELS = {"dip_pct": "deepest dip [% of rated]", "recovery_s": "longest recovery [s]",
@@ -30,13 +30,6 @@ def material_name(rho_s: float) -> str:
         if math.isclose(rho, rho_s):
             return name
     return f"{rho_s:g} kg/m$^3$"
-
-
-def change_pct(vif: float, fif: float) -> float:
-    """The VIF's change of an objective against the FIF's [%]; negative: the VIF is better."""
-    if not (math.isfinite(vif) and math.isfinite(fif)) or fif == 0:
-        return math.nan
-    return 100.0 * (vif - fif) / abs(fif)
 
 
 #: Most tick labels on a map's axis (a denser grid labels every second or third value).

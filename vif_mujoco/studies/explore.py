@@ -19,11 +19,9 @@ import csv
 import io
 import json
 import math
-import signal
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import Interrupted
 from ..outputs import Staging, prepare_study_dir
 from . import design, design_plots, verify
 from .journal import Journal, identity
@@ -102,10 +100,7 @@ def explore(out: str | Path, *, engine: str = "genset-44kw",
             run_jobs(todo, backend=backend, workers=workers, executor=executor,
                      progress=progress, label="explore", on_outcomes=journal.append)
     except KeyboardInterrupt as exc:
-        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        raise Interrupted(signum).with_kept(
-            f"kept the {len(journal.done)} finished of {len(pl.jobs)} runs in "
-            f"{out / JOURNAL}", resumable=True) from None
+        raise journal.interrupted(exc, len(pl.jobs), out / JOURNAL) from None
     outcomes = [journal.done[j.index] for j in pl.jobs]
     raise_if_lost(outcomes, "exploration", out / JOURNAL)
     ex = design.evaluate(pl, outcomes)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import signal
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..backends.results import Recorder
-from ..errors import OutputError
+from ..errors import Interrupted, OutputError
 from ..outputs import atomic_path
 from .runner import Job, Outcome
 
@@ -199,6 +200,19 @@ class Journal:
             self._write(records)
         except OSError as exc:
             raise OutputError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+
+    def interrupted(self, exc: KeyboardInterrupt, total: int,
+                    kept_in: str | os.PathLike) -> Interrupted:
+        """The error a study raises when stopped: its signal, and what it kept where.
+
+        Args:
+            exc: the interruption (an :class:`Interrupted` for SIGTERM, else Ctrl-C's).
+            total: the study's runs.
+            kept_in: the file the finished runs can be read from.
+        """
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        return Interrupted(signum).with_kept(
+            f"kept the {len(self.done)} finished of {total} runs in {kept_in}", resumable=True)
 
     def close(self) -> None:
         """Close the file (everything is already on disk)."""

@@ -351,6 +351,15 @@ def worst_class(classes: list[str]) -> str:
     return min(classes, key=lambda c: ISO_RANK[c])
 
 
+def step_values(row: dict, key: str) -> list:
+    """``row[f"step{i}_{key}"]`` for every step ``i`` of a :func:`run_metrics` row, in order."""
+    out, i = [], 1
+    while f"step{i}_{key}" in row:
+        out.append(row[f"step{i}_{key}"])
+        i += 1
+    return out
+
+
 def run_metrics(result: Result, band_pct: float = 2.0,
                 window_s: float = WINDOW_S) -> dict[str, float | str]:
     """Flat dict of a run's metrics, for one row of a sweep table.

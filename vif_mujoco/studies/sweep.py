@@ -33,7 +33,6 @@ import csv
 import itertools
 import json
 import math
-import signal
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -41,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import Interrupted, OutputError, ParamError
+from ..errors import OutputError, ParamError
 from ..model.params import check_value, is_list_field, parse_override
 from ..outputs import atomic_path, prepare_study_dir, write_text
 from . import verify
@@ -325,10 +324,7 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
                      on_outcomes=save)
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what finished, then stop
         write_tables("interrupted", time.perf_counter() - start)
-        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        raise Interrupted(signum).with_kept(
-            f"kept the {len(journal.done)} finished of {len(runs)} runs in "
-            f"{out / 'sweep.csv'}", resumable=True) from None
+        raise journal.interrupted(exc, len(runs), out / "sweep.csv") from None
     done = journal.done
     checks = []
     if backend == "compiled" and verify_count > 0:

@@ -18,11 +18,9 @@ the real genset's study in :mod:`.genset` (runs and data), :mod:`.genset_plots` 
 from __future__ import annotations
 
 import json
-import signal
 import time
 from pathlib import Path
 
-from ...errors import Interrupted
 from ...outputs import Staging, prepare_study_dir
 from .. import verify
 from ..design import evaluate
@@ -110,10 +108,7 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
                          on_outcomes=journal.append)
     except KeyboardInterrupt as exc:
         write_runs()
-        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        raise Interrupted(signum).with_kept(
-            f"kept the {len(journal.done)} finished of {len(plan.jobs)} runs in "
-            f"{out / 'runs.csv'}", resumable=True) from None
+        raise journal.interrupted(exc, len(plan.jobs), out / "runs.csv") from None
     write_runs()
     outcomes = [journal.done[j.index] for j in plan.jobs]
     raise_if_lost(outcomes, "report", out / "runs.csv")

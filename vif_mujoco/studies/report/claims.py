@@ -21,6 +21,8 @@ from ...backends.results import Result
 from ...model import inertia, loads, springs
 from ...model.params import Params
 from ...model.presets import preset_params
+from ..design import objectives
+from ..metrics import step_values
 from . import genset
 from .plan import Plan
 from .runs import Runs
@@ -326,19 +328,16 @@ def _genset(c: ClaimContext, scenario: str, flywheel: str) -> dict:
 
 def recovery_time(c: ClaimContext) -> Claim:
     """Section 4: the VIF "reduces the transition time period of the flywheel speed"."""
-    paper = {fw: genset.step_values(c.runs.metrics("fig9", "paper", fw), "recovery_s")
-             for fw in ("vif", "fif")}
-    n_paper = sum(math.isfinite(x) for x in paper["vif"])
-    rec = {fw: genset.step_values(_genset(c, "acceptance", fw), "recovery_s")
-           for fw in ("vif", "fif")}
-    worst = {fw: max((math.inf if math.isnan(x) else x) for x in v) if v else math.nan
-             for fw, v in rec.items()}
-    total = {fw: float(np.nansum(v)) for fw, v in rec.items()}
+    paper = step_values(c.runs.metrics("fig9", "paper", "vif"), "recovery_s")
+    n_paper = sum(math.isfinite(x) for x in paper)
+    acc = {fw: _genset(c, "acceptance", fw) for fw in ("vif", "fif")}
+    worst = {fw: objectives(m, {}, {})["recovery_s"] for fw, m in acc.items()}
+    total = {fw: float(np.nansum(step_values(m, "recovery_s"))) for fw, m in acc.items()}
     d = worst["vif"] - worst["fif"]
     word = ("agrees" if d < 0 else "does not agree") if math.isfinite(d) else "not judged"
     return Claim(
         "recovery_time", "the VIF reduces the transition time of the speed after a load change "
-        "(Section 4)", "shorter", f"paper's engine: {n_paper} of {len(paper['vif'])} Fig. 9 "
+        "(Section 4)", "shorter", f"paper's engine: {n_paper} of {len(paper)} Fig. 9 "
         f"steps recover at all with the VIF; {genset.ENGINE} (ISO steps): longest recovery VIF "
         f"{fmt(worst['vif'], 3)} s, FIF {fmt(worst['fif'], 3)} s, all steps together "
         f"{fmt(total['vif'], 3)} s against {fmt(total['fif'], 3)} s",

@@ -44,8 +44,8 @@ PROFILE_TAIL_S = STEP_S
 
 
 def _flywheel_job(index: int, tag: tuple, fw: str, p: Params) -> Job:
-    values = (("engine.J_DE", design.mass_matched_J_DE(p)),) if fw == "fif_mass" else ()
-    return Job(index, "vif" if fw == "vif" else "fif", to_dict(p), values, engine=ENGINE,
+    flywheel, values = design.flywheel_run(fw, p)
+    return Job(index, flywheel, to_dict(p), values, engine=ENGINE,
                name=" ".join(str(t) for t in tag))
 
 
@@ -170,22 +170,6 @@ def study(runs: Runs, exploration: design.Exploration, *,
     return GensetStudy(p, preset_rows(), summarize(p), flywheel_masses(p), metrics, status,
                        diagram, diagram.between(0.0, p.engine.omega_ref), exploration,
                        profile, profile_load)
-
-
-def step_values(m: dict, key: str) -> list[float]:
-    """A per-step metric of every load step of a run, in order."""
-    out, i = [], 1
-    while f"step{i}_{key}" in m:
-        out.append(m[f"step{i}_{key}"])
-        i += 1
-    return out
-
-
-def change_pct(vif: float, fif: float) -> float:
-    """How much the VIF changes an objective against a fixed flywheel [%] (negative: better)."""
-    if not (math.isfinite(vif) and math.isfinite(fif)) or fif == 0:
-        return math.nan
-    return 100.0 * (vif - fif) / abs(fif)
 
 
 def best_rows(ex: design.Exploration) -> list[tuple[str, dict | None]]:

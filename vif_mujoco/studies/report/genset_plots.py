@@ -6,8 +6,9 @@ import numpy as np
 
 from ...outputs import Staging
 from .. import design_plots
-from ..cyclic import CYCLE_ANGLE_RAD, cycle_mean_speed
+from ..cyclic import CYCLE_ANGLE_RAD
 from ..figures import campbell_figure
+from ..metrics import judged_speed
 from .genset import ENGINE, FLYWHEELS, KIND, PROFILE_KIND, GensetStudy
 from .plots import axes_grid, save
 from .runs import Runs
@@ -36,7 +37,7 @@ def acceptance(runs: Runs, st: Staging) -> str:
     # The flywheels differ by tenths of a per cent: the first dip, enlarged.
     zoom = axes[0].inset_axes([0.2, 0.12, 0.3, 0.5])
     for fw, r, colour, ls in _runs(runs, KIND, "acceptance"):
-        w = cycle_mean_speed(r.time_s, r.omega_rad_s, breaks=r.params.load.times)
+        w = judged_speed(r)
         axes[0].plot(r.time_s, _pct(r, w), color=colour, ls=ls, lw=1.2, label=fw)
         t1 = r.params.load.times[1]
         near = (r.time_s >= t1 - ZOOM_S[0]) & (r.time_s <= t1 + ZOOM_S[1])
@@ -121,7 +122,7 @@ def profile(runs: Runs, st: Staging) -> str:
     """Cycle-mean speed under the measured load profile, per flywheel, with the load."""
     fig, axes = axes_grid(n=2, ncols=1, w=9.0, h=3.0)
     for fw, r, colour, ls in _runs(runs, PROFILE_KIND):
-        w = cycle_mean_speed(r.time_s, r.omega_rad_s, breaks=r.params.load.times)
+        w = judged_speed(r)
         axes[0].plot(r.time_s, _pct(r, w), color=colour, ls=ls, lw=1.2, label=fw)
         if fw == "vif":
             axes[1].plot(r.time_s, r.T_load_Nm, color="black", lw=1.0, label="load")

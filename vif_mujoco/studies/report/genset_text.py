@@ -8,18 +8,17 @@ from ...model import springs
 from ...model.scenarios import ACCEPTANCE_STEPS, IRREGULARITY_WINDOW_S, STEP_S
 from .. import design
 from ..cyclic import CYCLE_ANGLE_RAD
+from ..design import change_pct
 from ..design_plots import material_name
-from ..metrics import ISO_CLASSES
+from ..metrics import ISO_CLASSES, step_values
 from .genset import (
     ENGINE,
     FLYWHEELS,
     SCENARIOS,
     GensetStudy,
     best_rows,
-    change_pct,
     impacts,
     infeasible_best,
-    step_values,
 )
 from .text import fmt, table
 
