@@ -28,11 +28,11 @@ from vif_mujoco.backends import compiled
 designs, threads = int(sys.argv[1]), int(sys.argv[2])
 ps = [Params().replace(**{"springs.k_s": 40000.0 + 40.0 * i}) for i in range(designs)]
 small = [Params().replace(**{"sim.duration": 0.01})]
-t = time.perf_counter(); compiled.run_compiled(small, "vif", threads=threads)
+t = time.perf_counter(); compiled.run_compiled(small, flywheel="vif", threads=threads)
 first = time.perf_counter() - t
-t = time.perf_counter(); compiled.run_compiled(small, "vif", threads=threads)
+t = time.perf_counter(); compiled.run_compiled(small, flywheel="vif", threads=threads)
 again = time.perf_counter() - t
-t = time.perf_counter(); out = compiled.run_compiled(ps, "vif", threads=threads)
+t = time.perf_counter(); out = compiled.run_compiled(ps, flywheel="vif", threads=threads)
 run = time.perf_counter() - t
 np.save(sys.argv[3], np.array([r.omega_rad_s for r in out]))
 print(json.dumps({"first_s": first, "again_s": again, "run_s": run,

@@ -101,6 +101,28 @@ def test_generator_irregularity_is_measured_on_the_shafts_cycles():
     assert row["irregularity_cycles"] >= 9
 
 
+# Every cycle at once against a cycle at a time: sums in another order, so round-off apart.
+BATCHED_RTOL = 1e-12
+
+
+def test_irregularity_of_every_cycle_at_once_is_that_of_each_cycle_alone():
+    t = np.arange(0.0, 2.0, DT)
+    w = W + ripple(t, 1.5, 2) + ripple(t, 0.4, 6) + 0.8 * t  # a ripple on a rising speed
+    irr = cyclic.cyclic_irregularity(t, w, t_start=0.3, t_end=2.0)
+    m = (t >= 0.3) & (t <= 2.0)
+    tw, ww = t[m], w[m]
+    th = cyclic.shaft_angle(t, w)[m]
+    cycle = np.floor((th - th[0]) / cyclic.CYCLE_ANGLE_RAD).astype(int)
+    values = []
+    for i in range(int(cycle[-1])):
+        tc, wc = tw[cycle == i], ww[cycle == i]
+        mean = np.trapezoid(wc, tc) / (tc[-1] - tc[0])
+        values.append((wc.max() - wc.min()) / mean)
+    assert irr.n_cycles == len(values) >= 20
+    assert irr.mean == pytest.approx(np.mean(values), rel=BATCHED_RTOL)
+    assert irr.max == pytest.approx(np.max(values), rel=BATCHED_RTOL)
+
+
 def test_irregularity_is_nan_on_a_record_too_coarse_for_the_ripple():
     t = np.arange(0.0, 1.0, 0.01)  # 10 ms: 8 samples per engine cycle
     irr = cyclic.cyclic_irregularity(t, W + ripple(t, 1.0), t_start=0.0, t_end=1.0)

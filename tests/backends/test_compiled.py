@@ -102,8 +102,8 @@ def test_verification_fails_the_sweep_when_the_compiled_results_are_wrong(
         tmp_path, monkeypatch, capsys):
     real = compiled.run_compiled
 
-    def off_by_a_little(params, flywheel="vif", *, threads=None):
-        out = real(params, flywheel, threads=threads)
+    def off_by_a_little(params, *, flywheel="vif", threads=None):
+        out = real(params, flywheel=flywheel, threads=threads)
         for r in out:
             r.omega_rad_s = r.omega_rad_s + 2 * AGREE_OMEGA_RAD_S  # a wrong kernel
         return out

@@ -139,13 +139,14 @@ def test_the_real_kernels_quick_tier_in_memory_gives_the_cached_kernels_results(
     # The compiled backend's own kernel, compiled in memory (no cache can be written) as the
     # quick tier, against this process's kernel (whichever tier it has): the same arithmetic.
     p = Params().replace(**{"sim.duration": 0.5})
-    here = compiled.simulate_compiled(p, "vif").omega_rad_s
+    here = compiled.simulate_compiled(p, flywheel="vif").omega_rad_s
     env = {**os.environ, kernel.CACHE_ENV: "/proc/no-cache-here", kernel.TIER_ENV: "auto"}
     code = ("import numpy as np\n"
             "from vif_mujoco.backends import compiled\n"
             "assert compiled.cache_dir() is None\n"
             "from vif_mujoco import Params\n"
-            "r = compiled.simulate_compiled(Params().replace(**{'sim.duration': 0.5}), 'vif')\n"
+            "r = compiled.simulate_compiled(Params().replace(**{'sim.duration': 0.5}),\n"
+            "                               flywheel='vif')\n"
             "assert compiled.KERNEL.tier == 'quick'\n"
             "np.save('omega.npy', r.omega_rad_s)")
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path,

@@ -94,6 +94,30 @@ def test_every_option_of_every_command_has_help():
         assert not undocumented, (name, undocumented)
 
 
+def test_a_command_parses_as_in_the_full_parser_and_the_help_lists_every_command():
+    from vif_mujoco.cli import COMMANDS, build_parser
+
+    argv = ["sweep", "--param", "springs.k_s=40000:80000:3", "--out", "x", "--workers", "1"]
+    assert vars(build_parser("sweep").parse_args(argv)) == vars(build_parser().parse_args(argv))
+    sub = next(a for a in build_parser("sweep")._actions if a.dest == "command")
+    assert set(sub.choices) == set(COMMANDS)
+    full = next(a for a in build_parser()._actions if a.dest == "command")
+    assert ([c.help for c in sub._choices_actions] == [c.help for c in full._choices_actions])
+
+
+def test_a_command_does_not_import_the_studies_of_the_others():
+    # optimize's and family's options come from their study (matplotlib, SciPy, pymoo): a
+    # sweep's start must not pay for them.
+    code = ("import sys\nfrom vif_mujoco.cli import build_parser\n"
+            "build_parser('sweep').parse_args(['sweep', '--param', 'springs.k_s=1:2:2', "
+            "'--out', 'x'])\n"
+            "print(sorted(m for m in ('matplotlib', 'scipy', 'pymoo', "
+            "'vif_mujoco.studies.optimize.study') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
+
+
 def test_config_and_set_are_judged_together(tmp_path):
     # A 4 ms timestep from the file and a 4 ms delay from --set are valid together, though the
     # file alone (with the default 2 ms delay) would not be.

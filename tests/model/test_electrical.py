@@ -69,8 +69,7 @@ def test_an_impedance_loads_torque_falls_as_the_voltage_squared():
     torques, volts = [], []
     for psi in (1.0, 0.8, 0.5):
         s = [psi, 0.0, 0.0, 0.0, 1.0, 0.0]
-        k = [[0.0] * el.N_DYN for _ in range(4)]
-        torques.append(el.sample(c, s, 1.0, omega, TS, *k, [0.0] * el.N_ESTATE))
+        torques.append(el.sample(c, s, 1.0, omega, TS))
         volts.append(el.network(c, psi, 0.0, 0.95, R, X, c[el.E_XQS])[0])
     loss = 3000.0 / SET.engine.omega_ref
     gaps = np.array(torques) - loss
@@ -91,9 +90,8 @@ def test_the_steady_state_is_at_the_reference_and_stays_there():
     el.initial_state(C, 0.8, 1.0, s)
     assert s[el.S_V] == pytest.approx(1.0, rel=NET_RTOL)
     start = list(s)
-    k = [[0.0] * el.N_DYN for _ in range(4)]
     for _ in range(1000):
-        el.sample(C, s, 0.8, SET.engine.omega_ref, TS, *k, [0.0] * el.N_ESTATE)
+        el.sample(C, s, 0.8, SET.engine.omega_ref, TS)
     np.testing.assert_allclose(s[:el.N_DYN], start[:el.N_DYN], rtol=1e-9, atol=1e-12)
 
 
@@ -105,10 +103,9 @@ def test_the_avr_regulates_to_its_rolled_off_reference_in_the_steady_state(w):
     assert el.voltage_reference(C, w) == pytest.approx(expected, rel=1e-12)
     s = [0.0] * el.N_ESTATE
     el.initial_state(C, 0.0, 1.0, s)
-    k = [[0.0] * el.N_DYN for _ in range(4)]
     for _ in range(20_000):
-        el.sample(C, s, 0.6, w * SET.engine.omega_ref, TS, *k, [0.0] * el.N_ESTATE)
-    el.sample(C, s, 0.6, w * SET.engine.omega_ref, TS, *k, [0.0] * el.N_ESTATE)
+        el.sample(C, s, 0.6, w * SET.engine.omega_ref, TS)
+    el.sample(C, s, 0.6, w * SET.engine.omega_ref, TS)
     assert s[el.S_V] == pytest.approx(expected, abs=AVR_TOL_PU)
     # ... and the field in equilibrium: E = psi_d + (x_d - x'_d) i_d.
     R, X = el.load_impedance(C, 0.6, s[el.S_V])
@@ -126,10 +123,9 @@ def test_the_q_axis_damper_holds_its_flux_then_settles_with_its_time_constant():
     c[el.E_KI], c[el.E_KP], c[el.E_TD0] = 1e-9, 0.0, 1e9
     s = [0.0] * el.N_ESTATE
     el.initial_state(c, 0.0, 1.0, s)
-    k = [[0.0] * el.N_DYN for _ in range(4)]
     psi_q = []
     for _ in range(1000):
-        el.sample(c, s, 1.0, SET.engine.omega_ref, TS, *k, [0.0] * el.N_ESTATE)
+        el.sample(c, s, 1.0, SET.engine.omega_ref, TS)
         psi_q.append(s[el.S_PSIQ])
     T = SET.alternator.T_q0_s
     # The first step moves psi_q by Ts/T''qo of its target (x_q - x''_q) i_q.

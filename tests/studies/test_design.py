@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from vif_mujoco.backends import mjcf
 from vif_mujoco.errors import ParamError
 from vif_mujoco.model import inertia, springs
 from vif_mujoco.model.presets import preset_params
@@ -66,6 +67,35 @@ def test_designs_are_every_pair_with_lift_off_below_full_out():
                                                        (0.9, 1.1), (1.0, 1.1)]
     assert [d.index for d in ds] == list(range(5))
     assert all(d.m_s_kg == pytest.approx(inertia.slider_mass(P.flywheel)) for d in ds)
+
+
+def test_scaled_pads_keep_the_pad_mode_of_the_presets_slider():
+    m0 = inertia.slider_mass(P.flywheel)
+    # The preset's own slider: its pads to the bit.
+    assert design.scaled_pads(P, m0) == (("stops.K_pad", P.stops.K_pad),
+                                         ("stops.R_pad", P.stops.R_pad))
+    for rho in design.MATERIALS.values():
+        q = P.replace(**{"flywheel.rho_s": rho})
+        m = inertia.slider_mass(q.flywheel)
+        d = q.with_values(design.scaled_pads(P, m))
+        # Natural frequency sqrt(K/m) and damping ratio R/(2 sqrt(K m)) of the pad: the preset's.
+        assert math.sqrt(d.stops.K_pad / m) == pytest.approx(math.sqrt(P.stops.K_pad / m0),
+                                                              rel=CLOSED_FORM_RTOL)
+        assert (d.stops.R_pad / (2 * math.sqrt(d.stops.K_pad * m))
+                == pytest.approx(P.stops.R_pad / (2 * math.sqrt(P.stops.K_pad * m0)),
+                                 rel=CLOSED_FORM_RTOL))
+        # ... so no explored material needs a finer step than the preset's.
+        assert mjcf.with_stable_timestep(d).sim.timestep == P.sim.timestep
+
+
+def test_every_design_carries_its_scaled_pads():
+    grid = design.DesignGrid()
+    for d in design.designs(P, grid):
+        assert dict(d.values)["stops.K_pad"] == dict(design.scaled_pads(P, d.m_s_kg))[
+            "stops.K_pad"]
+        assert dict(d.values)["stops.R_pad"] == pytest.approx(P.stops.R_pad * d.m_s_kg
+                                                              / inertia.slider_mass(P.flywheel),
+                                                              rel=CLOSED_FORM_RTOL)
 
 
 def test_pareto_front_of_a_known_set():

@@ -151,6 +151,20 @@ def test_a_shorter_optimisation_resumed_with_a_larger_budget_is_the_longer_one(r
         assert (tmp_path / name).read_text() == (out / name).read_text()
 
 
+def test_each_setup_runs_its_own_scenarios_after_others_are_gone():
+    # Setups made and dropped one after the other (the objects' ids may be reused): each
+    # design's runs take their own setup's parameters.
+    import gc
+
+    for duration in (11.0, 12.0, 11.0, 13.0):
+        st = study.setup("genset-44kw", objectives=study.DEFAULT_OBJECTIVES, budget=14,
+                         seed=3, grid=GRID, pop_size=4, overrides=[f"sim.duration={duration}"])
+        jobs = study._jobs(st, 0, st.space.values(st.seeds[0]))
+        assert {j.params().sim.duration for j in jobs} == {duration}
+        del st, jobs
+        gc.collect()
+
+
 @pytest.mark.parametrize("kw, match", [
     ({"budget": 5}, "budget=5: below the initial population"),
     ({"objectives": ("dip_pct", "bogus")}, "unknown objective"),

@@ -134,7 +134,9 @@ def cyclic_irregularity(t: np.ndarray, omega: np.ndarray, *, t_start: float, t_e
         return none
     cycle = np.floor((th - th[0]) / cycle_rad).astype(int)
     n = int(cycle[-1])  # cycles 0 .. n-1 are complete (cycle n is cut by the window's end)
-    values = []
+    if n > 0 and np.all(np.diff(cycle) >= 0):
+        return _irregularity_of_runs(tw, ww, cycle, n)
+    values = []  # a shaft that turns back: a cycle's samples need not be one run of them
     for i in range(n):
         sel = cycle == i
         if np.count_nonzero(sel) < MIN_SAMPLES_PER_CYCLE:
@@ -145,6 +147,24 @@ def cyclic_irregularity(t: np.ndarray, omega: np.ndarray, *, t_start: float, t_e
     if not values:
         return none
     return Irregularity(float(np.mean(values)), float(np.max(values)), len(values))
+
+
+def _irregularity_of_runs(tw: np.ndarray, ww: np.ndarray, cycle: np.ndarray,
+                          n: int) -> Irregularity:
+    """:func:`cyclic_irregularity` where each cycle's samples are one run (``cycle`` sorted).
+
+    Every cycle at once: the same values as a cycle at a time, to round-off.
+    """
+    starts = np.searchsorted(cycle, np.arange(n), side="left")
+    ends = np.searchsorted(cycle, np.arange(n), side="right")
+    if np.any(ends - starts < MIN_SAMPLES_PER_CYCLE):
+        return Irregularity(math.nan, math.nan, 0)
+    # A cycle's time average: its trapezoid intervals (between its own samples) over its span.
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (ww[1:] + ww[:-1]) * np.diff(tw))])
+    mean = (area[ends - 1] - area[starts]) / (tw[ends - 1] - tw[starts])
+    w = ww[:ends[-1]]
+    values = (np.maximum.reduceat(w, starts) - np.minimum.reduceat(w, starts)) / mean
+    return Irregularity(float(np.mean(values)), float(np.max(values)), n)
 
 
 def stop_impacts(p: Params, r: np.ndarray) -> int:

@@ -50,20 +50,40 @@ OK, NONFINITE, STALLED = 0, 1, 2
 
 # --- the kernel (plain Python, compiled by _kernels) ------------------------------------------
 
-def _rk4_step(c, y, n, T_de, u, T_load, T_st, h, k1, k2, k3, k4, yt):
-    """One classical RK4 step of ``h`` [s] in place on the first ``n`` states, inputs held."""
-    plant.derivatives(c, y, T_de, u, T_load, T_st, k1)
-    for j in range(n):
-        yt[j] = y[j] + 0.5 * h * k1[j]
-    plant.derivatives(c, yt, T_de, u, T_load, T_st, k2)
-    for j in range(n):
-        yt[j] = y[j] + 0.5 * h * k2[j]
-    plant.derivatives(c, yt, T_de, u, T_load, T_st, k3)
-    for j in range(n):
-        yt[j] = y[j] + h * k3[j]
-    plant.derivatives(c, yt, T_de, u, T_load, T_st, k4)
-    for j in range(n):
-        y[j] = y[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+def _shifted(y, k, f):
+    """``y + f k`` for two states of the full layout (tuples of :data:`plant.N_STATE`)."""
+    return (y[0] + f * k[0], y[1] + f * k[1], y[2] + f * k[2], y[3] + f * k[3],
+            y[4] + f * k[4], y[5] + f * k[5], y[6] + f * k[6], y[7] + f * k[7],
+            y[8] + f * k[8], y[9] + f * k[9], y[10] + f * k[10])
+
+
+def _rk4_step(c, y, T_de, u, T_load, T_st, h):
+    """One classical RK4 step of ``h`` [s] from the state ``y`` (a tuple), inputs held.
+
+    States a design does not integrate have zero derivatives and stay as they are.
+    """
+    k1 = plant.rates(c, y, T_de, u, T_load, T_st)
+    k2 = plant.rates(c, _shifted(y, k1, 0.5 * h), T_de, u, T_load, T_st)
+    k3 = plant.rates(c, _shifted(y, k2, 0.5 * h), T_de, u, T_load, T_st)
+    k4 = plant.rates(c, _shifted(y, k3, h), T_de, u, T_load, T_st)
+    f = h / 6.0
+    return (y[0] + f * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            y[1] + f * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            y[2] + f * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            y[3] + f * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            y[4] + f * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            y[5] + f * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            y[6] + f * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            y[7] + f * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            y[8] + f * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
+            y[9] + f * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
+            y[10] + f * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]))
+
+
+def _store(y, s) -> None:
+    """Write the state tuple ``s`` into the array ``y``."""
+    for j in range(len(s)):
+        y[j] = s[j]
 
 
 def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_load, Ts, h,
@@ -77,9 +97,9 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
     with the electrical model, the load torque is
     :func:`~vif_mujoco.model.genset.electrical.sample`'s.
     """
-    n = plant.n_states(c)
     m = y.shape[0]
-    k1, k2, k3, k4, yt = (np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m))
+    # The state lives in a tuple (registers) between samples; ``y`` gets it back at the end.
+    s = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10])
     extended = g[gov_math.G_EXT] != 0.0
     Kp, Ki, Kd, u_bias = (g[gov_math.G_KP], g[gov_math.G_KI], g[gov_math.G_KD],
                           g[gov_math.G_UBIAS])
@@ -99,23 +119,24 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
     T_prof = load_T[0]
     electric = ec[electrical.E_ON] != 0.0
     es = np.zeros(electrical.N_ESTATE)
-    nd = electrical.N_DYN
-    e1, e2, e3, e4, est = (np.zeros(nd), np.zeros(nd), np.zeros(nd), np.zeros(nd),
-                           np.zeros(electrical.N_ESTATE))
     if electric:
         w_e = y[m - 1] if c[plant.C_KC] > 0.0 else y[1]
         electrical.initial_state(ec, electrical.share_of(ec, T_prof), w_e / w_ref, es)
     j = 0
+    due = 0  # samples until the next record
     for k in range(n_steps + 1):
         while phase + 1 < n_load and k >= load_k[phase + 1]:
             phase += 1
             T_prof = load_T[phase]
         if load_s[phase] != 0.0:
             T_prof = load_T[phase] + load_s[phase] * (k * Ts - load_t[phase])
-        for i in range(n):
-            if not math.isfinite(y[i]):
-                return NONFINITE, k
-        omega, x = y[1], y[6]
+        # One test for all states: a sum of finite states is finite (the states beyond
+        # ``n`` stay 0); a nan or inf anywhere makes it nan or inf.
+        if not math.isfinite(s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8]
+                             + s[9] + s[10]):
+            _store(y, s)
+            return NONFINITE, k
+        omega, x = s[1], s[6]
         if extended:
             T_de, u = gov_math.controller_sample(g, gs, line, torques, curve_w[:n_curve],
                                                  curve_T[:n_curve], k, omega, x, Ts)
@@ -126,28 +147,31 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
             e_prev = e
             if n_delay > 0:
                 u, line[head] = line[head], u
-                head = (head + 1) % n_delay
+                head = head + 1 if head + 1 < n_delay else 0
         T_st = gs[gov_math.GS_TST]
         T_load = T_prof
         if electric:
-            w_e = y[m - 1] if c[plant.C_KC] > 0.0 else omega
-            T_load = electrical.sample(ec, es, electrical.share_of(ec, T_prof), w_e, Ts,
-                                       e1, e2, e3, e4, est)
-        if k % every == 0:
+            w_e = s[-1] if c[plant.C_KC] > 0.0 else omega
+            T_load = electrical.sample(ec, es, electrical.share_of(ec, T_prof), w_e, Ts)
+        if due == 0:
+            due = every
             r = rec[j]
-            T_shaft = plant.shaft_torque(c, y, T_de)
-            r[0], r[1], r[2], r[3], r[4], r[5], r[6] = (k * Ts, omega, y[2], y[4], x, T_shaft,
+            T_shaft = plant.shaft_torque(c, s, T_de)
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6] = (k * Ts, omega, s[2], s[4], x, T_shaft,
                                                         T_load)
-            r[7], r[8], r[9] = y[m - 1], T_st, plant.order_torque(c, y[0], T_shaft)
+            r[7], r[8], r[9] = s[-1], T_st, plant.order_torque(c, s[0], T_shaft)
             r[10], r[11] = es[electrical.S_V], 1e-3 * es[electrical.S_PE]
             r[12], r[13] = gs[gov_math.GS_BOOST], gs[gov_math.GS_WSET]
             j += 1
+        due -= 1
         if extended and gov_math.stalled(g, gs, omega, T_prof):
+            _store(y, s)
             return STALLED, k
         if k == n_steps:
             break
         for _ in range(substeps):
-            _rk4_step(c, y, n, T_de, u, T_load, T_st, h, k1, k2, k3, k4, yt)
+            s = _rk4_step(c, s, T_de, u, T_load, T_st, h)
+    _store(y, s)
     return OK, n_steps
 
 
@@ -178,9 +202,9 @@ def _signature() -> tuple:
 #: constants in registers across the four RK4 stages).
 SPEC = kernel.KernelSpec(
     entry=_run_all,
-    helpers=(*plant.KERNELS, *gov_math.kernel_functions(), *electrical.KERNELS, _rk4_step,
-             _run_one),
-    hot=(plant.derivatives, gov_math.pid_update, gov_math.eq12_torque, _rk4_step, _run_one),
+    helpers=(*plant.KERNELS, *gov_math.kernel_functions(), *electrical.KERNELS, _shifted,
+             _rk4_step, _store, _run_one),
+    hot=(plant.rates, gov_math.pid_update, gov_math.eq12_torque, _shifted, _rk4_step),
     signature=_signature,
     sources=(plant, gov_math, electrical, sys.modules[__name__]),
     warm=f"{__name__}:warm",
@@ -206,19 +230,19 @@ def warm() -> None:
 
 # --- the Python side ---------------------------------------------------------------------------
 
-def simulate_compiled(params: Params | None = None, flywheel: str = "vif") -> Result:
+def simulate_compiled(params: Params | None = None, *, flywheel: str = "vif") -> Result:
     """Run one scenario on the compiled backend.
 
     Raises:
         SimulationError: if the run goes unstable or diverges.
     """
-    res = run_compiled([check_params(params)], flywheel)[0]
+    res = run_compiled([check_params(params)], flywheel=flywheel)[0]
     if isinstance(res, BaseException):
         raise res
     return res
 
 
-def run_compiled(params: Sequence[Params], flywheel: str = "vif", *,
+def run_compiled(params: Sequence[Params], *, flywheel: str = "vif",
                  threads: int | None = None) -> list[Result | Exception]:
     """Run one scenario per parameter set on the compiled backend, in parallel.
 

@@ -1,14 +1,16 @@
 """Compiling the compiled backend's kernel: two tiers, an on-disk cache, one compile at a time.
 
-The kernel (:mod:`vif_mujoco.backends.compiled`) is fastest with its whole call tree inlined
-into one function at numba's IR level, but that takes the better part of a minute to compile;
-with the calls left as calls it compiles in a few seconds and runs at about half the speed
+The kernel (:mod:`vif_mujoco.backends.compiled`) is fastest with its RK4 step's call tree
+inlined at numba's IR level, but that takes about half a minute to compile; with the calls
+left as calls it compiles in about ten seconds and runs at about half the speed
 (benchmarks/README.md, "Compile time against run time"). So there are two tiers:
 
-- ``quick``: the calls left as calls; compiled in the foreground when nothing better is cached.
-- ``fast``: the hot calls inlined; compiled in a background process the first time the quick
-  tier is used (at low priority, under a lock, so one at a time), cached on disk, and taken by
-  every process from then on; a running process switches to it when it appears.
+- ``quick``: the calls left as calls, one thread (``prange`` as ``range``); compiled in the
+  foreground when nothing better is cached.
+- ``fast``: the hot calls inlined, designs in parallel on numba's threads; compiled in a
+  background process the first time the quick tier is used (at low priority, under a lock,
+  so one at a time), cached on disk, and taken by every process from then on; a running
+  process switches to it when it appears.
 
 Each tier is a distinct copy of the kernel's entry function, so each has its own cache entry.
 A process registers the kernel's helper functions for one tier only (numba's registration is
@@ -59,7 +61,7 @@ TIER_CHOICES = ("auto", "quick", "fast")
 TIERS = ("quick", "fast")
 #: About how long each tier takes to compile on a quiet 2-core machine [s] (measured:
 #: benchmarks/README.md), for the one line that announces a compile.
-COMPILE_S = {"quick": 11, "fast": 75}
+COMPILE_S = {"quick": 12, "fast": 35}
 
 
 @dataclass(frozen=True)
@@ -191,7 +193,9 @@ def _entry(spec: KernelSpec, tier: str) -> Callable:
 
 
 def _dispatcher(spec: KernelSpec, tier: str, folder: Path | None):
-    return numba.njit(_entry(spec, tier), parallel=True, cache=folder is not None,
+    # The quick tier is serial: numba's parallel pipeline costs it about 2 s of its compile,
+    # and the studies run it in worker processes of one thread each anyway.
+    return numba.njit(_entry(spec, tier), parallel=tier == "fast", cache=folder is not None,
                       nogil=True, error_model="numpy")
 
 

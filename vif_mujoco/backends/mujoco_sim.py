@@ -379,8 +379,10 @@ class MujocoSim:
         At each call (every RK4 stage) it reads the stage's shaft angle and mean engine torque
         (the lag's activation plus the direct share's held command, or the held engine
         command) and adds
-        ``sum_k (A_k + g_k T_mean) cos(k theta + phi_k)`` to ``qfrc_passive`` of the shaft,
-        in the order and arithmetic of :func:`vif_mujoco.backends.plant.order_torque`. Any
+        ``sum_k (A_k + g_k T_mean) cos(k theta + phi_k)`` to ``qfrc_passive`` of the shaft:
+        :func:`vif_mujoco.backends.plant.order_torque`'s sum in its direct form (one cosine an
+        order), equal to round-off to the recurrence the analytic backends take for half
+        orders, and several times cheaper in Python per call than that recurrence. Any
         other simulation's data stepped meanwhile is left alone.
         """
         data = self.data

@@ -43,12 +43,16 @@ from ..model.springs import natural_length
 (C_VIF, C_M, C_J0, C_CF, C_RS, C_K2, C_RI2, C_L0, C_RMIN, C_RMAX, C_KPAD, C_RPAD, C_G,
  C_MTVS, C_KTVS, C_RTVS, C_GAIN,
  C_EXT, C_FPRE2, C_XMIN, C_XMAX, C_KSTOP, C_RSTOP, C_TAU, C_TAUD, C_BETA, C_KC, C_CC, C_JGEN,
- C_NORD, C_ORD) = range(31)
-#: Engine orders a design may have; order ``i`` takes the constants ``C_ORD + 4*i`` ... ``+3``:
-#: the order ``k``, the amplitude at zero mean torque, the phase and the gain on the torque.
+ C_BASE, C_NORD, C_ORD) = range(32)
+#: Engine orders a design may have; order ``i`` takes the :data:`ORDER_SLOTS` constants from
+#: ``C_ORD + ORDER_SLOTS*i``: the order ``k``, the amplitude at zero mean torque, the phase,
+#: the gain on the torque, and the phase's cosine and sine.
 MAX_ORDERS = 8
+ORDER_SLOTS = 6
+#: Orders up to this are summed by recurrence on their base order (``C_BASE``).
+MAX_HALF_ORDER = 24.0
 #: Number of constants.
-N_CONST = C_ORD + 4 * MAX_ORDERS
+N_CONST = C_ORD + ORDER_SLOTS * MAX_ORDERS
 #: Number of states of the full layout (:data:`vif_mujoco.model.params.STATE`).
 N_STATE = len(STATE)
 
@@ -84,8 +88,11 @@ def constants(p: Params, flywheel: str = "vif") -> list[float]:
         raise ParamError(f"engine.orders: {len(e.orders)} orders, at most {MAX_ORDERS}")
     c[C_NORD] = float(len(e.orders))
     gains = e.order_gains or (0.0,) * len(e.orders)
-    for i, row in enumerate(zip(e.orders, e.order_torques, e.order_phases, gains, strict=True)):
-        c[C_ORD + 4 * i: C_ORD + 4 * i + 4] = row
+    for i, (k, A, phi, gain) in enumerate(zip(e.orders, e.order_torques, e.order_phases, gains,
+                                              strict=True)):
+        j = C_ORD + ORDER_SLOTS * i
+        c[j: j + ORDER_SLOTS] = (k, A, phi, gain, math.cos(phi), math.sin(phi))
+    c[C_BASE] = base_order(e.orders)
     c[C_EXT] = 1.0 if (e.orders or t.limited or e.tau_T > 0 or dl.flexible) else 0.0
     return c
 
@@ -132,47 +139,88 @@ def slider_accel(c, omega: float, r: float, v: float, g_radial: float) -> float:
     return f / c[C_M]
 
 
+def base_order(orders) -> float:
+    """The largest order of which every one of ``orders`` is a whole multiple, or 0.
+
+    A multiple of 1/2 itself (a four-stroke engine's orders are multiples of 1/2); 0 if some
+    order is not a multiple of 1/2 within :data:`MAX_HALF_ORDER` (then :func:`order_torque`
+    takes one cosine an order).
+    """
+    halves = [round(2.0 * k) for k in orders]
+    if not orders or any(h != 2.0 * k or not 0.0 < k <= MAX_HALF_ORDER
+                         for h, k in zip(halves, orders, strict=True)):
+        return 0.0
+    return 0.5 * math.gcd(*halves)
+
+
 def order_torque(c, theta: float, T_mean: float) -> float:
-    """The firing-order pulses at shaft angle ``theta`` [rad] and mean torque ``T_mean`` [N m]."""
+    """The firing-order pulses at shaft angle ``theta`` [rad] and mean torque ``T_mean`` [N m].
+
+    ``sum_i (A_i + g_i T_mean) cos(k_i theta + phi_i)``. Where every order is a whole multiple
+    ``m_i`` of a base order ``b`` (``C_BASE``, :func:`base_order`), ``cos`` and ``sin`` of
+    ``k_i theta`` come from one cosine and one sine of ``b theta`` by the angle-addition
+    recurrence, and the phase from its cosine and sine: the same sum to round-off (the
+    recurrence's error grows with ``m_i``, the direct form's with ``k_i theta``) at about a
+    third of the cost of a cosine an order, in each of the four RK4 stages of every step.
+    """
+    n = int(c[C_NORD])
     out = 0.0
-    for i in range(int(c[C_NORD])):
-        j = C_ORD + 4 * i
+    b = c[C_BASE]
+    if b > 0.0 and n > 0:
+        ch, sh = math.cos(b * theta), math.sin(b * theta)
+        cm, sm, m = 1.0, 0.0, 0  # cos and sin of m b theta
+        for i in range(n):
+            j = C_ORD + ORDER_SLOTS * i
+            target = int(c[j] / b + 0.5)
+            if target < m:  # orders out of order: start again from 0
+                cm, sm, m = 1.0, 0.0, 0
+            while m < target:
+                cm, sm = cm * ch - sm * sh, sm * ch + cm * sh
+                m += 1
+            out += (c[j + 1] + c[j + 3] * T_mean) * (cm * c[j + 4] - sm * c[j + 5])
+        return out
+    for i in range(n):
+        j = C_ORD + ORDER_SLOTS * i
         out += (c[j + 1] + c[j + 3] * T_mean) * math.cos(c[j] * theta + c[j + 2])
     return out
 
 
-def derivatives(c, y, T_de: float, u: float, T_load: float, T_st: float, dy) -> None:
-    """Write the time derivative of the state ``y`` into ``dy``, for held inputs.
+def rates(c, y, T_de: float, u: float, T_load: float, T_st: float) -> tuple:
+    """The time derivative of the state ``y``, for held inputs, as a tuple of 11 floats.
 
     Args:
         c: the constants of :func:`constants`.
-        y: the state, layout :data:`vif_mujoco.model.params.STATE`, :func:`n_states` long.
+        y: the state, layout :data:`vif_mujoco.model.params.STATE`, :func:`n_states` long
+            (or longer: the states beyond are not read).
         T_de: engine torque commanded and held [N m] (with a lag, the lag's input).
         u: actuator command held on the spindle [-].
         T_load: load torque held [N m].
         T_st: starter torque held [N m].
-        dy: where the derivative goes (same layout and length as ``y``).
+
+    Returns:
+        The derivative in the full layout (:data:`N_STATE` values); those of states a design
+        does not integrate are 0. A tuple, not an array, so that the compiled kernel keeps
+        the state in registers through its RK4 stages.
     """
     th, w, r1, v1, r2, v2, x, xd = y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7]
     m, g = c[C_M], c[C_G]
     J = c[C_J0] + m * (r1 * r1 + r2 * r2)
     xdd = c[C_GAIN] * u - c[C_RTVS] * xd - c[C_KTVS] * x
+    d_lag = d_th_gen = d_w_gen = 0.0
     if c[C_EXT] != 0.0:
         T_eng = shaft_torque(c, y, T_de)
         torque = T_eng + T_st + order_torque(c, th, T_eng) - c[C_CF] * w
         if c[C_KC] > 0.0:
             T_c = c[C_KC] * (th - y[9]) + c[C_CC] * (w - y[10])
             torque -= T_c
-            dy[9] = y[10]
-            dy[10] = (T_c - T_load) / c[C_JGEN]
+            d_th_gen = y[10]
+            d_w_gen = (T_c - T_load) / c[C_JGEN]
         else:
             torque -= T_load
         if c[C_TAU] > 0.0:
             # Building up or falling: the held command stays on one side over a sample.
             T_in = lag_input(c, T_de)
-            dy[8] = (T_in - y[8]) / (c[C_TAU] if T_in >= y[8] else c[C_TAUD])
-        elif c[C_KC] > 0.0:
-            dy[8] = 0.0
+            d_lag = (T_in - y[8]) / (c[C_TAU] if T_in >= y[8] else c[C_TAUD])
         xdd += stop_force(x, xd, c[C_XMIN], c[C_XMAX], c[C_KSTOP], c[C_RSTOP])
     else:
         torque = T_de + T_st - T_load - c[C_CF] * w
@@ -185,14 +233,17 @@ def derivatives(c, y, T_de: float, u: float, T_load: float, T_st: float, dy) -> 
         a2 = slider_accel(c, w, r2, v2, g * s)
     else:
         a1 = a2 = 0.0
-    dy[0] = w
-    dy[1] = torque / J
-    dy[2] = v1
-    dy[3] = a1
-    dy[4] = v2
-    dy[5] = a2
-    dy[6] = xd
-    dy[7] = xdd / c[C_MTVS]
+    return (w, torque / J, v1, a1, v2, a2, xd, xdd / c[C_MTVS], d_lag, d_th_gen, d_w_gen)
+
+
+def derivatives(c, y, T_de: float, u: float, T_load: float, T_st: float, dy) -> None:
+    """Write the time derivative of the state ``y`` into ``dy``, for held inputs.
+
+    :func:`rates`, its first ``len(dy)`` values (``dy``: as long as ``y``, the same layout).
+    """
+    out = rates(c, y, T_de, u, T_load, T_st)
+    for j in range(len(dy)):
+        dy[j] = out[j]
 
 
 def lag_input(c, T_de: float) -> float:
@@ -217,5 +268,5 @@ def shaft_torque(c, y, T_de: float) -> float:
 
 
 #: The functions the compiled backend compiles, callees before callers.
-KERNELS = (stop_force, pad_force, slider_accel, order_torque, derivatives, lag_input,
-           shaft_torque, n_states)
+KERNELS = (stop_force, pad_force, slider_accel, order_torque, lag_input, shaft_torque, rates,
+           n_states)

@@ -50,8 +50,14 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, one_line(f"{self.prog}: error: {message} (see {self.prog} --help)") + "\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full parser with every subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every subcommand, or with only ``command``'s options.
+
+    Args:
+        command: the subcommand about to run: only its module registers its options (some
+            import the study they describe, seconds of imports); the others appear in
+            ``vif-mujoco --help`` by their summary alone. None: every subcommand in full.
+    """
     parser = Parser(
         prog="vif-mujoco",
         description="Diesel engine with a variable-inertia flywheel (Mahto & Mahato) in MuJoCo.",
@@ -62,8 +68,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
-        importlib.import_module(f"{__name__}.{name}").register(sub)
+        module = importlib.import_module(f"{__name__}.{name}")
+        if command is None or name == command:
+            module.register(sub)
+        else:
+            sub.add_parser(name, help=module.SUMMARY)
     return parser
+
+
+def _command(argv: list[str]) -> str | None:
+    """The subcommand ``argv`` runs, if it names one first; else None (every one in full)."""
+    return argv[0] if argv and argv[0] in COMMANDS else None
 
 
 #: Signals that stop a command cleanly (it keeps what finished, ends its workers).
@@ -152,7 +167,8 @@ def main(argv: list[str] | None = None) -> int:
     since = published_count()
     try:
         with stop_signals_raise():
-            args = build_parser().parse_args(argv)
+            argv = sys.argv[1:] if argv is None else list(argv)
+            args = build_parser(_command(argv)).parse_args(argv)
             return int(args.func(args) or 0)
     except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C outside the main thread
         stop = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)

@@ -106,6 +106,8 @@ class Design:
         m_s_kg: slider mass [kg].
         k_s_N_m: spring stiffness [N/m].
         F_pre_N: spring preload [N].
+        K_pad_N_m: the stop pads' stiffness (:func:`scaled_pads`) [N/m].
+        R_pad_N_s_m: the stop pads' damping [N s/m].
     """
 
     index: int
@@ -115,12 +117,35 @@ class Design:
     m_s_kg: float
     k_s_N_m: float
     F_pre_N: float
+    K_pad_N_m: float
+    R_pad_N_s_m: float
 
     @property
     def values(self) -> tuple[tuple[str, float], ...]:
         """The parameter overrides of the design."""
         return (("flywheel.rho_s", self.rho_s), ("springs.k_s", self.k_s_N_m),
-                ("springs.F_pre", self.F_pre_N))
+                ("springs.F_pre", self.F_pre_N), ("stops.K_pad", self.K_pad_N_m),
+                ("stops.R_pad", self.R_pad_N_s_m))
+
+
+def scaled_pads(p: Params, m_s_kg: float) -> tuple[tuple[str, float], ...]:
+    """The stop pads of a design's slider of mass ``m_s_kg`` on the engine and flywheel of ``p``.
+
+    ``p``'s pads scaled by the mass ratio ``m_s / m_s(p)``: the pads are a numerical device
+    (soft stops), and so scaled the pad mode of every design has the natural frequency, the
+    damping ratio and, under the same acceleration, the penetration of ``p``'s slider. Left
+    as they are, a light slider's pads are relatively stiffer and more damped, and their mode
+    needs a finer step (:func:`vif_mujoco.backends.mjcf.pad_rate`).
+
+    Returns:
+        The overrides ``stops.K_pad`` [N/m] and ``stops.R_pad`` [N s/m]; ``p``'s own values,
+        bit for bit, for its own slider mass.
+    """
+    m0 = inertia.slider_mass(p.flywheel)
+    if m_s_kg == m0:
+        return (("stops.K_pad", p.stops.K_pad), ("stops.R_pad", p.stops.R_pad))
+    ratio = m_s_kg / m0
+    return (("stops.K_pad", p.stops.K_pad * ratio), ("stops.R_pad", p.stops.R_pad * ratio))
 
 
 def spring_design(p: Params, omega_lo: float, omega_out: float) -> tuple[float, float]:
@@ -179,11 +204,12 @@ def designs(p: Params, grid: DesignGrid) -> list[Design]:
     for rho in grid.rho_s:
         q = p.replace(**{"flywheel.rho_s": rho})
         m = inertia.slider_mass(q.flywheel)
+        (_, K_pad), (_, R_pad) = scaled_pads(p, m)
         for lo in grid.lift_off:
             for full in grid.full_out:
                 if lo < full:
                     k, F = spring_design(q, lo * w, full * w)
-                    out.append(Design(len(out), lo, full, rho, m, k, F))
+                    out.append(Design(len(out), lo, full, rho, m, k, F, K_pad, R_pad))
     return out
 
 

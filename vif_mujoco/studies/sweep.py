@@ -60,7 +60,7 @@ MAX_VALUES = 1_000_000
 #: Seconds between rewrites of ``sweep.csv`` while the sweep runs (the journal has every row
 #: at once), and at least this many times the last rewrite's own time, so that rewriting a
 #: large table (~0.13 ms a row) costs at most a twentieth of the sweep.
-CSV_REFRESH_S = 1.0
+CSV_REFRESH_S = 5.0
 CSV_REFRESH_COST = 20.0
 #: The files a sweep writes into its directory (glob patterns), and what marks one.
 JOURNAL = "sweep.journal.jsonl"

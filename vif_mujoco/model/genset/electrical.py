@@ -147,18 +147,26 @@ def network(c, psi_d: float, psi_q: float, w: float, R: float, X: float,
     return math.sqrt((R * R + xl * xl) * i2), i_d, i_q, r * i2, R * i2
 
 
-def _rates(c, s, w: float, R: float, X: float, v_ref: float, dy) -> None:
-    """The derivatives of ``(psi_d, psi_q, z, E)`` at the state ``s`` into ``dy``."""
+def _rates(c, s, w: float, R: float, X: float, v_ref: float) -> tuple:
+    """The derivatives of ``(psi_d, psi_q, z, E)`` at the state ``s`` (its first four values).
+
+    A tuple, so that the compiled kernel keeps the stages in registers.
+    """
     v, i_d, i_q, _, _ = network(c, s[S_PSI], s[S_PSIQ], w, R, X, c[E_XQS])
     top = c[E_EMAX] * max(v, RESIDUAL) if c[E_SELF] != 0.0 else c[E_EMAX]
     err = v_ref - v
     u = c[E_KP] * err + c[E_KI] * s[S_Z]
     held = (u >= top and err > 0.0) or (u <= c[E_EMIN] and err < 0.0)
     u = min(max(u, c[E_EMIN]), top)
-    dy[0] = (s[S_EFD] - s[S_PSI] - (c[E_XD] - c[E_XDT]) * i_d) / c[E_TD0]
-    dy[1] = (-s[S_PSIQ] + (c[E_XQ] - c[E_XQS]) * i_q) / c[E_TQ0] if c[E_TQ0] > 0.0 else 0.0
-    dy[2] = 0.0 if held else err
-    dy[3] = (u - s[S_EFD]) / c[E_TE]
+    return ((s[S_EFD] - s[S_PSI] - (c[E_XD] - c[E_XDT]) * i_d) / c[E_TD0],
+            (-s[S_PSIQ] + (c[E_XQ] - c[E_XQS]) * i_q) / c[E_TQ0] if c[E_TQ0] > 0.0 else 0.0,
+            0.0 if held else err,
+            (u - s[S_EFD]) / c[E_TE])
+
+
+def _stage(s, k, f: float) -> tuple:
+    """``s + f k`` over the four dynamic states (``s``'s first four values)."""
+    return (s[0] + f * k[0], s[1] + f * k[1], s[2] + f * k[2], s[3] + f * k[3])
 
 
 def initial_state(c, share: float, w: float, s) -> None:
@@ -183,7 +191,7 @@ def initial_state(c, share: float, w: float, s) -> None:
     s[S_V], s[S_PE] = v, p_load * c[E_S_W]
 
 
-def sample(c, s, share: float, omega: float, Ts: float, k1, k2, k3, k4, st) -> float:
+def sample(c, s, share: float, omega: float, Ts: float) -> float:
     """One governor sample of the electrical side: the shaft's load torque [N m], held.
 
     Computes the terminal voltage and the power delivered at the sample (stored in ``s`` for
@@ -197,11 +205,6 @@ def sample(c, s, share: float, omega: float, Ts: float, k1, k2, k3, k4, st) -> f
         share: the load's rated share at this sample, ``T_profile / T_rated`` [-].
         omega: the alternator rotor's speed [rad/s].
         Ts: the sample period [s].
-        k1: scratch of :data:`N_DYN` values (RK4 stage).
-        k2: scratch of :data:`N_DYN` values.
-        k3: scratch of :data:`N_DYN` values.
-        k4: scratch of :data:`N_DYN` values.
-        st: scratch of :data:`N_ESTATE` values (the stage state).
     """
     w = max(omega, 0.0) / c[E_WREF]
     R, X = load_impedance(c, share, s[S_V])
@@ -209,18 +212,14 @@ def sample(c, s, share: float, omega: float, Ts: float, k1, k2, k3, k4, st) -> f
     s[S_V], s[S_PE] = v, p_load * c[E_S_W]
     torque = c[E_TLOSS] + (p_gap * c[E_S_W] / omega if omega > 0.0 else 0.0)
     v_ref = voltage_reference(c, w)
-    _rates(c, s, w, R, X, v_ref, k1)
+    y = (s[0], s[1], s[2], s[3])
+    k1 = _rates(c, y, w, R, X, v_ref)
+    k2 = _rates(c, _stage(y, k1, 0.5 * Ts), w, R, X, v_ref)
+    k3 = _rates(c, _stage(y, k2, 0.5 * Ts), w, R, X, v_ref)
+    k4 = _rates(c, _stage(y, k3, Ts), w, R, X, v_ref)
+    f = Ts / 6.0
     for j in range(N_DYN):
-        st[j] = s[j] + 0.5 * Ts * k1[j]
-    _rates(c, st, w, R, X, v_ref, k2)
-    for j in range(N_DYN):
-        st[j] = s[j] + 0.5 * Ts * k2[j]
-    _rates(c, st, w, R, X, v_ref, k3)
-    for j in range(N_DYN):
-        st[j] = s[j] + Ts * k3[j]
-    _rates(c, st, w, R, X, v_ref, k4)
-    for j in range(N_DYN):
-        s[j] = s[j] + Ts / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        s[j] = y[j] + f * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return torque
 
 
@@ -230,7 +229,8 @@ def share_of(c, T_profile: float) -> float:
 
 
 #: The functions the compiled backend compiles, callees before callers.
-KERNELS = (voltage_reference, load_impedance, network, _rates, initial_state, sample, share_of)
+KERNELS = (voltage_reference, load_impedance, network, _rates, _stage, initial_state, sample,
+           share_of)
 
 
 class Electrical:
@@ -244,8 +244,6 @@ class Electrical:
     def __init__(self, p: Params):
         self._c = constants(p)
         self._s = [0.0] * N_ESTATE
-        self._scratch = ([0.0] * N_DYN, [0.0] * N_DYN, [0.0] * N_DYN, [0.0] * N_DYN,
-                         [0.0] * N_ESTATE)
         self.V_pu = self.P_kW = 0.0
 
     def reset(self, omega: float, T_profile: float) -> None:
@@ -260,6 +258,6 @@ class Electrical:
         One :func:`sample` of ``Ts`` [s] at the rotor's speed ``omega`` [rad/s].
         """
         c, s = self._c, self._s
-        T = sample(c, s, share_of(c, T_profile), omega, Ts, *self._scratch)
+        T = sample(c, s, share_of(c, T_profile), omega, Ts)
         self.V_pu, self.P_kW = s[S_V], 1e-3 * s[S_PE]
         return T

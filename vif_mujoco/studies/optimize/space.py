@@ -37,7 +37,7 @@ import numpy as np
 from ...errors import ParamError
 from ...model import inertia
 from ...model.params import Params
-from ..design import MATERIALS, Design, spring_design
+from ..design import MATERIALS, Design, scaled_pads, spring_design
 
 #: The design variables, in the vector's order, with their units.
 VARIABLES = {
@@ -148,7 +148,9 @@ class DesignSpace:
                 ("springs.R_i", v["anchor"] * R_ori))
 
     def values(self, x) -> tuple[tuple[str, float], ...]:
-        """Every parameter override of design ``x``: geometry, hub and springs.
+        """Every parameter override of design ``x``: geometry, hub, springs and stop pads.
+
+        The pads are :func:`~vif_mujoco.studies.design.scaled_pads`, as in ``explore``.
 
         Raises:
             ParamError: if ``x`` is no valid VIF (rings out of order, no face cover, a lift-off
@@ -160,7 +162,8 @@ class DesignSpace:
         v = self.named(x)
         w = q.engine.omega_ref
         k_s, F_pre = spring_design(q, v["lift_off"] * w, v["full_out"] * w)
-        return (*geo, ("springs.k_s", k_s), ("springs.F_pre", F_pre))
+        return (*geo, ("springs.k_s", k_s), ("springs.F_pre", F_pre),
+                *scaled_pads(self.base, inertia.slider_mass(q.flywheel)))
 
     def params(self, x, base: Params | None = None) -> Params:
         """Parameters of design ``x`` on ``base`` (default the space's base)."""

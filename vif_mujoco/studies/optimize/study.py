@@ -123,6 +123,9 @@ class Setup:
     pop_size: int
     n_gen: int
     seed: int
+    #: ``bases`` as plain dicts, one object per scenario (a job's base: the runner parses
+    #: each object once, whatever the number of its jobs).
+    base_dicts: dict[str, dict] = field(default_factory=dict)
 
 
 def check_objectives(objectives: Sequence[str]) -> tuple[str, ...]:
@@ -180,7 +183,8 @@ def setup(engine: str, *, objectives: Sequence[str], budget: int, seed: int,
                       design.designs(bases["acceptance"], grid)])
     n_init = len(seeds) + pop_size
     return Setup(engine, objs, tuple(scen), bases, space, limits, seeds, pop_size,
-                 nsga.generations(budget, n_init, pop_size), seed)
+                 nsga.generations(budget, n_init, pop_size), seed,
+                 {s: to_dict(p) for s, p in bases.items()})
 
 
 def _jobs(st: Setup, e: int, values, *, flywheel: str = "vif", index0: int | None = None,
@@ -189,21 +193,9 @@ def _jobs(st: Setup, e: int, values, *, flywheel: str = "vif", index0: int | Non
     first = e * n if index0 is None else index0
     # A light slider's pad mode can be too fast for the preset's step: the runs take a finer
     # one where the pads need it (the governor's samples kept), as MuJoCo would have to.
-    return [Job(first + i, flywheel, _base_dict(st, s), (*values, *extra), engine=st.engine,
+    return [Job(first + i, flywheel, st.base_dicts[s], (*values, *extra), engine=st.engine,
                 name=f"{s} design {e}{tag}", refine_timestep=True)
             for i, s in enumerate(st.scenarios)]
-
-
-_DICTS: dict[int, dict] = {}
-
-
-def _base_dict(st: Setup, scenario: str) -> dict:
-    """The scenario's base dict, one object per setup (the runner parses it once)."""
-    key = id(st.bases[scenario])
-    if key not in _DICTS:
-        _DICTS.clear() if len(_DICTS) > 16 else None
-        _DICTS[key] = to_dict(st.bases[scenario])
-    return _DICTS[key]
 
 
 def describe(st: Setup, x: np.ndarray) -> tuple[dict, tuple | None]:
@@ -421,7 +413,7 @@ def optimize(out: str | Path | None, *, engine: str = "genset-44kw",
             chosen = _spread(res.front, baseline_count)
             res.baselines = _baselines(st, ev, chosen)
             total = len(journal.done)
-        checks = _verify(st, chosen, verify_count, backend, workers, executor)
+            checks = _verify(st, chosen, verify_count, backend, workers, executor, pool)
         res.checks = checks
         _write(out, st, res)
     except KeyboardInterrupt as exc:
@@ -496,15 +488,15 @@ def _baselines(st: Setup, ev: _Evaluations, rows: Sequence[dict]) -> list[dict]:
     return out
 
 
-def _verify(st: Setup, rows, count, backend, workers, executor) -> list:
-    """The acceptance runs of up to ``count`` front designs, re-run on MuJoCo."""
+def _verify(st: Setup, rows, count, backend, workers, executor, pool=None) -> list:
+    """The acceptance runs of up to ``count`` front designs, re-run on MuJoCo (on ``pool``)."""
     if backend != "compiled" or count <= 0:
         return []
     chosen = []
     for r in _spread(rows, count):
         values = st.space.values(vector(st, r))
         chosen.append((_jobs(st, r["evaluation"], values)[0], "front"))
-    return verify.verify(chosen, workers=workers, executor=executor)
+    return verify.verify(chosen, workers=workers, executor=executor, pool=pool)
 
 
 def _write(out: Path, st: Setup, res: OptimizeResult) -> None:
