@@ -97,6 +97,18 @@ def test_the_front_is_feasible_non_dominated_and_no_worse_than_the_seeds(referen
     assert bases == set(study.BASELINES)
 
 
+def test_the_best_front_design_on_each_objective_is_compared_with_the_baselines(reference):
+    _, res = reference
+    compared = {b["evaluation"] for b in res.baselines}
+    for k in study.DEFAULT_OBJECTIVES:
+        if k != "mass_kg":
+            assert res.best(k)["evaluation"] in compared, k
+    # ... besides at most KW's baseline_count spread by mass (lightest and heaviest in).
+    by_mass = sorted(res.front, key=lambda r: (r["mass_kg"], r["evaluation"]))
+    assert {by_mass[0]["evaluation"], by_mass[-1]["evaluation"]} <= compared
+    assert len(compared) <= KW["baseline_count"] + len(study.DEFAULT_OBJECTIVES) - 1
+
+
 def test_the_gains_over_a_baseline_are_the_front_designs_changes_against_it(reference):
     _, res = reference
     gains = res.gains("rim_mass")

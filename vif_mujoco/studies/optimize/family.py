@@ -133,7 +133,8 @@ def family_study(out: str | Path, *, presets: Sequence[str] = table.FAMILY,
         executor: a ``concurrent.futures`` executor; default a process pool.
         progress: progress bars on stderr.
         verify_count: front designs per set re-run on MuJoCo.
-        baseline_count: front designs per set run against the plain flywheels.
+        baseline_count: front designs per set spread by mass run against the plain
+            flywheels, besides each objective's best.
         resume: finish the family study in ``out`` (each optimisation from its journal).
         overwrite: replace a family study in ``out`` (its files and its sets' files).
 
@@ -245,8 +246,9 @@ def markdown(rows: Sequence[table.FamilyRow], per: Mapping[str, Sequence[str]],
         table.HEADING, "",
         f"Each set's VIF optimised by `vif-mujoco family` (NSGA-II, budget {about['budget']} "
         f"evaluations per set, seed {about['seed']}); the design compared is, per objective, "
-        f"the front design (of up to {about['baseline_count']} spread by mass) that gains most "
-        "on the plain steel rim of its mass (VIF and hub).", "",
+        f"the front design (of up to {about['baseline_count']}: spread by mass, and the best "
+        "on each objective) that gains most on the plain steel rim of its mass (VIF and "
+        "hub).", "",
         table.markdown_table(rows),
         f"Where a VIF pays (a gain of at least {PAYS_PCT:g} %):", "", *findings(rows), "",
         f"Objectives optimised per set (n/a: the set cannot compute it, no starter or no "

@@ -367,7 +367,8 @@ def optimize(out: str | Path | None, *, engine: str = "genset-44kw",
         executor: a ``concurrent.futures`` executor (e.g. Dask's); default a process pool.
         progress: progress bars on stderr.
         verify_count: front designs re-run on MuJoCo (compiled backend only).
-        baseline_count: front designs run against the plain flywheels.
+        baseline_count: front designs spread by mass run against the plain flywheels,
+            besides the best on each objective (:func:`_compared`; 0: none).
         resume: finish the optimisation in ``out`` (same arguments; any budget).
         overwrite: replace an optimisation in ``out`` (its files only).
 
@@ -410,7 +411,7 @@ def optimize(out: str | Path | None, *, engine: str = "genset-44kw",
                      pop_size=st.pop_size, n_gen=st.n_gen, seed=st.seed)
             total = len(journal.done)
             res = _result(st, ev.history)
-            chosen = _spread(res.front, baseline_count)
+            chosen = _compared(st, res.front, baseline_count)
             res.baselines = _baselines(st, ev, chosen)
             total = len(journal.done)
             checks = _verify(st, chosen, verify_count, backend, workers, executor, pool)
@@ -443,6 +444,23 @@ def _spread(rows: Sequence[dict], count: int) -> list[dict]:
         return []
     picks = np.unique(np.linspace(0, len(rows) - 1, min(count, len(rows))).round().astype(int))
     return [rows[i] for i in picks]
+
+
+def _compared(st: Setup, front: Sequence[dict], count: int) -> list[dict]:
+    """The front designs run against the plain flywheels, by mass.
+
+    Up to ``count`` spread over the front by mass (:func:`_spread`) and, besides them, the
+    front's best design on each objective but the mass (ties to the earlier evaluation), so
+    that the gains per objective include the design a user would take for it; none for
+    ``count = 0``.
+    """
+    chosen = {r["evaluation"]: r for r in _spread(front, count)}
+    for o in st.objectives if count > 0 else ():
+        rows = [r for r in front if not math.isnan(r[f"obj_{o}"])]
+        if o != "mass_kg" and rows:
+            best = min(rows, key=lambda r: (r[f"obj_{o}"], r["evaluation"]))
+            chosen.setdefault(best["evaluation"], best)
+    return sorted(chosen.values(), key=lambda r: (r["mass_kg"], r["evaluation"]))
 
 
 def _baselines(st: Setup, ev: _Evaluations, rows: Sequence[dict]) -> list[dict]:
