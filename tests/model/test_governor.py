@@ -48,3 +48,16 @@ def test_stacked_governor_matches_scalar_governors():
         for i, g in enumerate(scalar):
             T, u = g.step(w[i], x[i])
             assert Ts[i] == T and us[i] == u
+
+
+def test_interp_held_is_numpys_interp_to_the_bit():
+    from vif_mujoco.model.governor import interp_held
+
+    xp = np.array([0.0, 80.0, 100.0, 120.0, 140.0, 160.0, 200.0])
+    fp = np.array([100.0, 250.0, 300.0, 330.0, 345.0, 348.0, 300.0])
+    rng = np.random.default_rng(0)
+    # Inside, beyond both ends and on every node.
+    for x in [*rng.uniform(-20.0, 220.0, 2000), *xp, -1e300, 1e300]:
+        assert interp_held(x, xp, fp) == np.interp(x, xp, fp), x
+    assert interp_held(150.0, tuple(xp), tuple(fp)) == np.interp(150.0, xp, fp)
+    assert np.isnan(interp_held(float("nan"), xp, fp))

@@ -107,6 +107,7 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
                            g[gov_math.G_A], g[gov_math.G_X0])
     n_delay, n_dead = int(g[gov_math.G_NDELAY]), int(g[gov_math.G_NDEAD])
     n_curve = int(g[gov_math.G_NCURVE])
+    full_w, full_T = curve_w[:n_curve], curve_T[:n_curve]  # views made once, not per sample
     # Steady control at the start speed: zero integral, the delay lines full of their output.
     e_prev = w_ref - y[1]
     integral = 0.0 * e_prev
@@ -138,8 +139,8 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
             return NONFINITE, k
         omega, x = s[1], s[6]
         if extended:
-            T_de, u = gov_math.controller_sample(g, gs, line, torques, curve_w[:n_curve],
-                                                 curve_T[:n_curve], k, omega, x, Ts)
+            T_de, u = gov_math.controller_sample(g, gs, line, torques, full_w, full_T, k,
+                                                 omega, x, Ts)
         else:
             e = w_ref - omega
             u, integral = gov_math.pid_update(e, e_prev, integral, Kp, Ki, Kd, Ts, u_bias)

@@ -70,6 +70,27 @@ def pid_update(e, e_prev, integral, Kp, Ki, Kd, Ts, u_bias, gate=1.0):
     return u_bias + Kp * e + Ki * integral + Kd * (e - e_prev) / Ts, integral
 
 
+def interp_held(x: float, xp, fp) -> float:
+    """``np.interp(x, xp, fp)`` for one ``x``, to the bit.
+
+    Linear between the points of the increasing ``xp``, held beyond its ends. Written out
+    because numba's ``np.interp`` costs about 200 ns a call in the compiled kernel (the
+    general array case), this about 10; the formula and its special cases are numpy's.
+    """
+    n = len(xp)
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    if x < xp[0]:
+        return fp[0]
+    j = 0
+    while xp[j + 1] <= x:
+        j += 1
+    if xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    return slope * (x - xp[j]) + fp[j]
+
+
 def full_load(omega_rad_s: float, T_max: float, curve_omega, curve_torque) -> float:
     """The engine's full-load torque at speed ``omega`` [N m].
 
@@ -78,7 +99,7 @@ def full_load(omega_rad_s: float, T_max: float, curve_omega, curve_torque) -> fl
     """
     if len(curve_omega) == 0:
         return T_max
-    return min(T_max, np.interp(omega_rad_s, curve_omega, curve_torque))
+    return min(T_max, interp_held(omega_rad_s, curve_omega, curve_torque))
 
 
 def combustion_sample(e, e_prev, integral, omega, x, Kp, Ki, Kd, Ts, u_bias, d, c, a, w_ref,
@@ -131,7 +152,7 @@ def starter_torque(omega: float, T_stall: float, omega_free: float) -> float:
 #: The functions the compiled backend compiles, callees before callers.
 def kernel_functions() -> tuple:
     """The governor's functions the compiled backend compiles, callees before callers."""
-    return (eq12_torque, pid_update, full_load, combustion_sample, starter_torque,
+    return (eq12_torque, pid_update, interp_held, full_load, combustion_sample, starter_torque,
             speed_reference, smoke_limit, boost_step, controller_sample, stalled,
             controller_state)
 
@@ -231,11 +252,11 @@ def controller_sample(g, gs, line, dead, curve_w, curve_T, k: int, omega: float,
     if n_delay > 0:
         h = int(gs[GS_HEAD])
         u, line[h] = line[h], u
-        gs[GS_HEAD] = (h + 1) % n_delay
+        gs[GS_HEAD] = h + 1 if h + 1 < n_delay else 0  # (h + 1) % n_delay, without a division
     if n_dead > 0:
         h = int(gs[GS_THEAD])
         T, dead[h] = dead[h], T
-        gs[GS_THEAD] = (h + 1) % n_dead
+        gs[GS_THEAD] = h + 1 if h + 1 < n_dead else 0
     if g[G_BDECAY] > 0.0:
         gs[GS_BOOST] = boost_step(gs[GS_BOOST], T, T_full, g[G_BDECAY])
     if gs[GS_ENG] != 0.0 and omega > g[G_WCUT]:
