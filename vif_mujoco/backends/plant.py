@@ -43,7 +43,7 @@ from ..model.springs import natural_length
 (C_VIF, C_M, C_J0, C_CF, C_RS, C_K2, C_RI2, C_L0, C_RMIN, C_RMAX, C_KPAD, C_RPAD, C_G,
  C_MTVS, C_KTVS, C_RTVS, C_GAIN,
  C_EXT, C_FPRE2, C_XMIN, C_XMAX, C_KSTOP, C_RSTOP, C_TAU, C_TAUD, C_BETA, C_KC, C_CC, C_JGEN,
- C_BASE, C_NORD, C_ORD) = range(32)
+ C_BASE, C_INVM, C_INVMT, C_NORD, C_ORD) = range(34)
 #: Engine orders a design may have; order ``i`` takes the :data:`ORDER_SLOTS` constants from
 #: ``C_ORD + ORDER_SLOTS*i``: the order ``k``, the amplitude at zero mean torque, the phase,
 #: the gain on the torque, and the phase's cosine and sine.
@@ -79,6 +79,8 @@ def constants(p: Params, flywheel: str = "vif") -> list[float]:
     c[C_KPAD], c[C_RPAD] = p.stops.K_pad, p.stops.R_pad
     c[C_G] = p.sim.gravity
     c[C_MTVS], c[C_KTVS], c[C_RTVS], c[C_GAIN] = t.m_tvs, t.K_stvs, t.R_tvs, t.k_G * t.R_a
+    # Reciprocals of the masses: a multiplication in every stage instead of a division.
+    c[C_INVM], c[C_INVMT] = 1.0 / c[C_M], 1.0 / t.m_tvs
     c[C_FPRE2] = 2.0 * p.springs.F_pre
     c[C_XMIN], c[C_XMAX], c[C_KSTOP], c[C_RSTOP] = t.x_min, t.x_max, t.K_stop, t.R_stop
     c[C_TAU], c[C_TAUD], c[C_BETA] = e.tau_T, e.tau_T_fall, e.lag_share
@@ -136,7 +138,7 @@ def slider_accel(c, omega: float, r: float, v: float, g_radial: float) -> float:
         f_spring += c[C_FPRE2] * r / L
     f = (c[C_M] * (omega * omega * r + g_radial) - f_spring - c[C_RS] * v
          + pad_force(c, r, v))
-    return f / c[C_M]
+    return f * c[C_INVM]
 
 
 def base_order(orders) -> float:
@@ -233,7 +235,7 @@ def rates(c, y, T_de: float, u: float, T_load: float, T_st: float) -> tuple:
         a2 = slider_accel(c, w, r2, v2, g * s)
     else:
         a1 = a2 = 0.0
-    return (w, torque / J, v1, a1, v2, a2, xd, xdd / c[C_MTVS], d_lag, d_th_gen, d_w_gen)
+    return (w, torque / J, v1, a1, v2, a2, xd, xdd * c[C_INVMT], d_lag, d_th_gen, d_w_gen)
 
 
 def derivatives(c, y, T_de: float, u: float, T_load: float, T_st: float, dy) -> None:
