@@ -10,11 +10,11 @@ the controller reads the speed and the throttle position, the sample is recorded
 ``sim.timestep`` (MuJoCo's integrator, on the same equations). Designs do not interact, so a
 design's result does not depend on which others share its batch or on the thread count.
 
-The kernel is compiled in two tiers (:mod:`vif_mujoco.backends.kernel`): a quick one in a few
-seconds the first time, and the fast one (about twice the speed) in a background process,
-cached on disk (:func:`cache_dir`) for every later process, which loads it in well under a
-second. Where no cache can be written the quick tier is compiled in memory each time. Both
-tiers give the same results to round-off.
+The kernel is compiled in two tiers (:mod:`vif_mujoco.backends.kernel`): a quick one on one
+thread in a few seconds the first time, and the fast one (faster, on every thread) in a
+background process, cached on disk (:func:`cache_dir`) for every later process, which loads
+it in well under a second. Where no cache can be written the quick tier is compiled in memory
+each time. Both tiers give the same results (bit for bit in benchmarks/bench_kernel.py).
 """
 
 from __future__ import annotations
@@ -198,9 +198,9 @@ def _signature() -> tuple:
     return (f2, f2, f2, f2, f2, f2, i2, f2, f2, f2, i1, f, f, i, i, i, f3, i1, i1)
 
 
-#: What :mod:`vif_mujoco.backends.kernel` compiles. The fast tier inlines the step's whole
-#: call tree into one function: about 1.7 times faster than calls (LLVM then keeps the
-#: constants in registers across the four RK4 stages).
+#: What :mod:`vif_mujoco.backends.kernel` compiles. The fast tier inlines the RK4 step (the
+#: right-hand side four times) and the PID into the sample loop: on one thread about 1.4
+#: times the quick tier's speed (benchmarks/README.md); inlining more made it slower.
 SPEC = kernel.KernelSpec(
     entry=_run_all,
     helpers=(*plant.KERNELS, *gov_math.kernel_functions(), *electrical.KERNELS, _shifted,

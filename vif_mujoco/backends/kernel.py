@@ -61,7 +61,7 @@ TIER_CHOICES = ("auto", "quick", "fast")
 TIERS = ("quick", "fast")
 #: About how long each tier takes to compile on a quiet 2-core machine [s] (measured:
 #: benchmarks/README.md), for the one line that announces a compile.
-COMPILE_S = {"quick": 12, "fast": 35}
+COMPILE_S = {"quick": 8, "fast": 31}
 
 
 @dataclass(frozen=True)
