@@ -2,11 +2,12 @@
 
     python benchmarks/bench_kernel.py [--designs N] [--threads T]
 
-For each tier (``quick``: the calls left as calls; ``fast``: the hot call tree inlined at
-numba's IR level), in a fresh process with an empty cache of its own: the time to compile
-(the first ``run_compiled`` call, minus the same call once compiled), the time a later process
-takes to load it from the cache, and the runs per second on ``--designs`` Fig. 9 designs (18 s
-each, 1 ms RK4; a k_s sweep) in one batch. Each tier is forced with ``VIF_MUJOCO_KERNEL`` so
+For each tier (``quick``: the calls left as calls, one thread whatever ``--threads``;
+``fast``: the RK4 step inlined at numba's IR level, on ``--threads``), in a fresh process
+with an empty cache of its own: the time to compile (the first ``run_compiled`` call, minus
+the same call once compiled), the time a later process takes to load it from the cache, and
+the runs per second on ``--designs`` Fig. 9 designs (18 s each, 1 ms RK4; a k_s sweep) in one
+batch. Each tier is forced with ``VIF_MUJOCO_KERNEL`` so
 that no background compile runs meanwhile. Results of the tiers are compared (they are the
 same arithmetic).
 """

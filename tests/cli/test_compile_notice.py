@@ -18,7 +18,7 @@ import pytest
 from vif_mujoco.backends import compiled, kernel
 from vif_mujoco.cli import main
 
-#: A compile of the quick tier is about 11 s on a quiet machine; a loaded one takes minutes.
+#: A compile of the quick tier is about 8 s on a quiet machine; a loaded one takes minutes.
 PATIENCE_S = 600
 SHORT = ["--set", "sim.duration=0.3"]
 NOTICE = "compiling the compiled backend's kernel once"

@@ -24,7 +24,7 @@ from vif_mujoco.runs import runner
 SHORT = ["--set", "sim.duration=0.5"]
 GRID = ["sweep", "--param", "springs.k_s=50000:62000:3", "--backend", "compiled",
         "--verify", "0", "--no-progress", *SHORT]
-#: A compile of the quick tier is about 11 s on a quiet machine; a loaded one takes longer.
+#: A compile of the quick tier is about 8 s on a quiet machine; a loaded one takes longer.
 PATIENCE_S = 600
 
 
