@@ -100,9 +100,12 @@ def test_the_front_is_feasible_non_dominated_and_no_worse_than_the_seeds(referen
 def test_the_best_front_design_on_each_objective_is_compared_with_the_baselines(reference):
     _, res = reference
     compared = {b["evaluation"] for b in res.baselines}
+    front = {r["evaluation"]: r for r in res.front}
     for k in study.DEFAULT_OBJECTIVES:
         if k != "mass_kg":
-            assert res.best(k)["evaluation"] in compared, k
+            # The best value found on k is among the compared (recoveries tie often: they are
+            # whole record periods, and a tied design off the front may come first).
+            assert min(front[e][f"obj_{k}"] for e in compared) == res.best(k)[f"obj_{k}"], k
     # ... besides at most KW's baseline_count spread by mass (lightest and heaviest in).
     by_mass = sorted(res.front, key=lambda r: (r["mass_kg"], r["evaluation"]))
     assert {by_mass[0]["evaluation"], by_mass[-1]["evaluation"]} <= compared
