@@ -97,7 +97,6 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
     with the electrical model, the load torque is
     :func:`~vif_mujoco.model.genset.electrical.sample`'s.
     """
-    m = y.shape[0]
     # The state lives in a tuple (registers) between samples; ``y`` gets it back at the end.
     s = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7], y[8], y[9], y[10])
     extended = g[gov_math.G_EXT] != 0.0
@@ -121,7 +120,7 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
     electric = ec[electrical.E_ON] != 0.0
     es = np.zeros(electrical.N_ESTATE)
     if electric:
-        w_e = y[m - 1] if c[plant.C_KC] > 0.0 else y[1]
+        w_e = y[-1] if c[plant.C_KC] > 0.0 else y[1]
         electrical.initial_state(ec, electrical.share_of(ec, T_prof), w_e / w_ref, es)
     j = 0
     due = 0  # samples until the next record
@@ -131,8 +130,8 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
             T_prof = load_T[phase]
         if load_s[phase] != 0.0:
             T_prof = load_T[phase] + load_s[phase] * (k * Ts - load_t[phase])
-        # One test for all states: a sum of finite states is finite (the states beyond
-        # ``n`` stay 0); a nan or inf anywhere makes it nan or inf.
+        # One test for all states: a sum of finite states is finite (those a design does
+        # not integrate stay 0); a nan or inf anywhere makes it nan or inf.
         if not math.isfinite(s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7] + s[8]
                              + s[9] + s[10]):
             _store(y, s)

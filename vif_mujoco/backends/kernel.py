@@ -2,7 +2,7 @@
 
 The kernel (:mod:`vif_mujoco.backends.compiled`) is fastest with its RK4 step's call tree
 inlined at numba's IR level, but that takes about half a minute to compile; with the calls
-left as calls it compiles in about ten seconds and runs at about half the speed
+left as calls it compiles in under ten seconds and a thread runs about 0.7 times as fast
 (benchmarks/README.md, "Compile time against run time"). So there are two tiers:
 
 - ``quick``: the calls left as calls, one thread (``prange`` as ``range``); compiled in the

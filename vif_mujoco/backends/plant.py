@@ -50,7 +50,7 @@ from ..model.springs import natural_length
 MAX_ORDERS = 8
 ORDER_SLOTS = 6
 #: Orders up to this are summed by recurrence on their base order (``C_BASE``).
-MAX_HALF_ORDER = 24.0
+MAX_RECURRENCE_ORDER = 24.0
 #: Number of constants.
 N_CONST = C_ORD + ORDER_SLOTS * MAX_ORDERS
 #: Number of states of the full layout (:data:`vif_mujoco.model.params.STATE`).
@@ -145,11 +145,11 @@ def base_order(orders) -> float:
     """The largest order of which every one of ``orders`` is a whole multiple, or 0.
 
     A multiple of 1/2 itself (a four-stroke engine's orders are multiples of 1/2); 0 if some
-    order is not a multiple of 1/2 within :data:`MAX_HALF_ORDER` (then :func:`order_torque`
+    order is not a multiple of 1/2 within :data:`MAX_RECURRENCE_ORDER` (then :func:`order_torque`
     takes one cosine an order).
     """
     halves = [round(2.0 * k) for k in orders]
-    if not orders or any(h != 2.0 * k or not 0.0 < k <= MAX_HALF_ORDER
+    if not orders or any(h != 2.0 * k or not 0.0 < k <= MAX_RECURRENCE_ORDER
                          for h, k in zip(halves, orders, strict=True)):
         return 0.0
     return 0.5 * math.gcd(*halves)

@@ -139,12 +139,9 @@ def scaled_pads(p: Params, m_s_kg: float) -> tuple[tuple[str, float], ...]:
 
     Returns:
         The overrides ``stops.K_pad`` [N/m] and ``stops.R_pad`` [N s/m]; ``p``'s own values,
-        bit for bit, for its own slider mass.
+        bit for bit, for its own slider mass (the ratio is then exactly 1).
     """
-    m0 = inertia.slider_mass(p.flywheel)
-    if m_s_kg == m0:
-        return (("stops.K_pad", p.stops.K_pad), ("stops.R_pad", p.stops.R_pad))
-    ratio = m_s_kg / m0
+    ratio = m_s_kg / inertia.slider_mass(p.flywheel)
     return (("stops.K_pad", p.stops.K_pad * ratio), ("stops.R_pad", p.stops.R_pad * ratio))
 
 

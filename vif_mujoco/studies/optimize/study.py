@@ -18,6 +18,7 @@ budget (a larger one continues where the smaller stopped). It writes
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from collections.abc import Sequence
@@ -123,9 +124,14 @@ class Setup:
     pop_size: int
     n_gen: int
     seed: int
-    #: ``bases`` as plain dicts, one object per scenario (a job's base: the runner parses
-    #: each object once, whatever the number of its jobs).
-    base_dicts: dict[str, dict] = field(default_factory=dict)
+
+    @functools.cached_property
+    def base_dicts(self) -> dict[str, dict]:
+        """``bases`` as plain dicts, one object per scenario for the setup's life.
+
+        A job's base: the runner parses each object once, whatever the number of its jobs.
+        """
+        return {s: to_dict(p) for s, p in self.bases.items()}
 
 
 def check_objectives(objectives: Sequence[str]) -> tuple[str, ...]:
@@ -183,8 +189,7 @@ def setup(engine: str, *, objectives: Sequence[str], budget: int, seed: int,
                       design.designs(bases["acceptance"], grid)])
     n_init = len(seeds) + pop_size
     return Setup(engine, objs, tuple(scen), bases, space, limits, seeds, pop_size,
-                 nsga.generations(budget, n_init, pop_size), seed,
-                 {s: to_dict(p) for s, p in bases.items()})
+                 nsga.generations(budget, n_init, pop_size), seed)
 
 
 def _jobs(st: Setup, e: int, values, *, flywheel: str = "vif", index0: int | None = None,
@@ -454,8 +459,10 @@ def _compared(st: Setup, front: Sequence[dict], count: int) -> list[dict]:
     that the gains per objective include the design a user would take for it; none for
     ``count = 0``.
     """
+    if count <= 0:
+        return []
     chosen = {r["evaluation"]: r for r in _spread(front, count)}
-    for o in st.objectives if count > 0 else ():
+    for o in st.objectives:
         rows = [r for r in front if not math.isnan(r[f"obj_{o}"])]
         if o != "mass_kg" and rows:
             best = min(rows, key=lambda r: (r[f"obj_{o}"], r["evaluation"]))
