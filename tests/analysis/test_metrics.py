@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vif_mujoco.analysis import metrics
+from vif_mujoco.analysis import metrics, steps
 from vif_mujoco.backends.results import Result
 from vif_mujoco.model.params import Params
 
@@ -244,3 +244,54 @@ def test_a_start_that_never_settles_has_no_settling_time():
     m = metrics.startup_metrics(make_result(t, w, ([0.0], [0.0])))
     assert math.isnan(m["startup_reach_s"]) and math.isnan(m["startup_settle_s"])
     assert m["starter_engaged_s"] == 0.0 and m["starter_energy_J"] == 0.0
+
+
+def _equal_rows(a: dict, b: dict) -> bool:
+    def same(x, y):
+        return x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x)
+                          and math.isnan(y))
+
+    return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+
+
+def test_runs_computed_together_give_each_run_alone_bit_for_bit():
+    # A sweep's metrics are computed for a chunk of runs at once; each row must be what the
+    # run alone gives, whoever shares its batch (different loads and speeds form groups).
+    rng = np.random.default_rng(7)
+    results = []
+    for i in range(7):
+        depth, w_ss = 2.0 + rng.random(), 149.0 + rng.random()
+        t, w = dip_trace(depth, w_ss, t_rise=0.5 + rng.random(), rise=i % 3 == 0)
+        load = ((0, 3), (280, 0)) if i % 3 == 0 else ((0, 3), (0, 280))
+        J = 0.5 + 0.01 * np.cumsum(rng.standard_normal(len(t))) ** 2
+        results.append(make_result(t, w + 1e-3 * rng.standard_normal(len(t)), load, J=J))
+    together = metrics.run_metrics_many(results)
+    for r, row in zip(results, together, strict=True):
+        assert _equal_rows(row, metrics.run_metrics(r))
+    assert _equal_rows(metrics.run_metrics_many(results[::-1])[0], together[-1])
+
+
+def _recovery_by_definition(t, absdev, t_step, half):
+    """The last sample outside the band, read off sample by sample (the definition)."""
+    outside = [i for i, d in enumerate(absdev) if d > half]
+    if not outside:
+        return 0.0
+    return math.nan if outside[-1] == len(t) - 1 else t[outside[-1] + 1] - t_step
+
+
+def test_recovery_times_of_many_runs_and_bands_follow_the_definition():
+    rng = np.random.default_rng(3)
+    t = np.arange(50) * 0.01 + 3.0
+    absdev = np.abs(rng.standard_normal((6, 50))) * np.linspace(2.0, 0.1, 50)
+    absdev[2, -1] = 5.0  # ends outside every band
+    absdev[3] = 0.0  # never leaves
+    absdev[4, 10] = math.nan  # a nan sample is never outside
+    bands = [0.2, 0.5, 1.0]
+    got = steps._recoveries(t, absdev, 3.0, np.full(6, 150.0), np.zeros(6), bands, 1.0)
+    for r in range(6):
+        for b, half in enumerate(bands):
+            want = _recovery_by_definition(t, absdev[r], 3.0, half)
+            assert got[r, b] == want or (math.isnan(want) and math.isnan(got[r, b]))
+    unsteady = steps._recoveries(t, absdev, 3.0, np.array([150.0, math.nan, *[150.0] * 4]),
+                                   np.array([10.0, 0, 0, 0, 0, 0]), bands, 1.0)
+    assert np.isnan(unsteady[:2]).all()

@@ -126,3 +126,39 @@ def test_verify_zero_warns_and_bad_counts_exit_2(tmp_path, capsys):
         cli.main([*SWEEP, "--out", str(tmp_path / "b"), "--verify", "-1"])
     assert exc.value.code == 2
     assert "--verify" in capsys.readouterr().err
+
+
+def _same(a, b) -> bool:
+    return all(np.array_equal(getattr(a, c), getattr(b, c))
+               for c in ("time_s", "omega_rad_s", "r1_m", "r2_m", "x_tvs_m", "T_de_Nm"))
+
+
+def test_a_design_repeated_in_a_batch_is_integrated_once_with_its_own_result():
+    a, b = Params(), Params().replace(**{"springs.k_s": 70000.0})
+    inputs = (np.array([[1.0, 2.0], [1.0, 2.0], [1.0, 3.0]]), np.array([5, 5, 5]))
+    first, which = compiled.distinct(inputs)
+    assert first.tolist() == [0, 2] and which.tolist() == [0, 0, 1]
+    alone = [compiled.run_compiled([p], flywheel="vif", threads=1)[0] for p in (a, b)]
+    together = compiled.run_compiled([a, b, a], flywheel="vif", threads=1)
+    assert _same(together[0], alone[0]) and _same(together[1], alone[1])
+    assert _same(together[2], alone[0])
+    # Each run keeps its own arrays and parameters.
+    assert together[2].omega_rad_s is not together[0].omega_rad_s
+    assert together[1].params.springs.k_s == 70000.0
+
+
+def test_a_fif_does_not_depend_on_what_only_the_sliders_read():
+    # A FIF's sliders are fixed: the constants only their equations read (zeroed for the FIF's
+    # kernel, so that a sweep of the springs is one FIF design) change nothing of its run, and
+    # the adaptive reference, which keeps them, agrees.
+    values = {"springs.k_s": 90000.0, "springs.F_pre": 50.0, "friction.R_sfrtn": 900.0,
+              "stops.K_pad": 2e7, "sim.gravity": 9.81}
+    short = Params().replace(**{"sim.duration": 3.5})
+    base = compiled.run_compiled([short], flywheel="fif", threads=1)[0]
+    for key, v in values.items():
+        other = compiled.run_compiled([short.replace(**{key: v})], flywheel="fif",
+                                      threads=1)[0]
+        assert _same(other, base), key
+    changed = short.replace(**values)
+    assert compare(compiled.run_compiled([changed], flywheel="fif", threads=1)[0],
+                   simulate(changed, flywheel="fif", backend="ode")).within()

@@ -97,3 +97,37 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path):
     while _alive(worker) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not _alive(worker)
+
+
+def test_a_worker_forked_after_the_preload_runs_the_compiled_kernel(tmp_path):
+    # The forkserver imports vif_mujoco.runs.preload, then forks every worker: what it loads
+    # must leave the process safe to fork (no thread, no OpenMP runtime started), and the
+    # child must run the kernel (numba aborts a child forked after GNU OpenMP started).
+    script = textwrap.dedent("""
+        import os, threading
+        import vif_mujoco.runs.preload
+        assert threading.active_count() == 1
+        pid = os.fork()
+        if pid == 0:
+            from vif_mujoco import Params
+            from vif_mujoco.backends import compiled
+            p = Params().replace(**{"sim.duration": 0.2})
+            res = compiled.run_compiled([p], flywheel="vif", threads=1)[0]
+            os._exit(0 if res.time_s[-1] == 0.2 else 3)
+        _, status = os.waitpid(pid, 0)
+        raise SystemExit(os.waitstatus_to_exitcode(status))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_pools_start_their_workers_from_a_forkserver_that_preloads():
+    from vif_mujoco.runs import parallel
+
+    ctx = parallel.mp_context()
+    if ctx.get_start_method() != "forkserver":
+        pytest.skip("no forkserver on this platform")
+    from multiprocessing import forkserver
+
+    assert "vif_mujoco.runs.preload" in forkserver._forkserver._preload_modules

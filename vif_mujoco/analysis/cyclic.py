@@ -174,9 +174,19 @@ def stop_impacts(p: Params, r: np.ndarray) -> int:
     Counted are the samples at which a contact begins (a slider that starts a run resting on a
     stop has not hit it). Contacts shorter than the record period may be missed.
     """
-    fw = p.flywheel
-    touching = (r < fw.r_min) | (r > fw.r_max)
-    return int(np.count_nonzero(touching[1:] & ~touching[:-1]))
+    return int(impacts(r, p.flywheel.r_min, p.flywheel.r_max))
+
+
+def impacts(r: np.ndarray, r_min, r_max) -> np.ndarray:
+    """:func:`stop_impacts` along the last axis of ``r`` (one count per run for ``(runs, n)``).
+
+    Args:
+        r: radii [m], ``(n,)`` or ``(runs, n)``.
+        r_min: the inner stop [m], a number or ``(runs, 1)``.
+        r_max: the outer stop [m], a number or ``(runs, 1)``.
+    """
+    touching = (r < r_min) | (r > r_max)
+    return np.count_nonzero(touching[..., 1:] & ~touching[..., :-1], axis=-1)
 
 
 def cyclic_metrics(result: Result, window_s: float) -> dict[str, float]:

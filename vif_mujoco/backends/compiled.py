@@ -270,12 +270,42 @@ def run_compiled(params: Sequence[Params], *, flywheel: str = "vif",
     return out  # type: ignore[return-value]
 
 
+def distinct(arrays: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct designs of a batch: those whose kernel inputs differ in some bit.
+
+    Args:
+        arrays: the kernel's per-design inputs, each ``(n, ...)``.
+
+    Returns:
+        ``(first, which)``: the index of each distinct design's first occurrence ``(m,)``, in
+        order, and for each design the position of its own in ``first`` ``(n,)``. The kernel
+        is deterministic and its designs do not interact, so a design's result is that of the
+        first design with the same inputs.
+    """
+    n = len(arrays[0])
+    seen: dict[bytes, int] = {}
+    first: list[int] = []
+    which = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        key = b"".join(a[i].tobytes() for a in arrays)
+        j = seen.get(key)
+        if j is None:
+            j = seen[key] = len(first)
+            first.append(i)
+        which[i] = j
+    return np.array(first, dtype=np.int64), which
+
+
 def _run_group(ps: list[Params], flywheel: str, sched: Schedule,
                threads: int | None) -> list[Result | Exception]:
     start = time.perf_counter()
     run_all = KERNEL.get()
     n = len(ps)
     consts = np.array([plant.constants(p, flywheel) for p in ps], dtype=float)
+    if flywheel == "fif":
+        # Never read for a FIF: zeroed, so that FIF designs differing only there (a sweep of
+        # the springs) are one design to the kernel.
+        consts[:, plant.SLIDER_ONLY] = 0.0
     govs = np.array([gov_math.coefficients(p) for p in ps], dtype=float)
     econsts = np.array([electrical.constants(p) for p in ps], dtype=float)
     states = np.zeros((n, plant.N_STATE))
@@ -297,21 +327,27 @@ def _run_group(ps: list[Params], flywheel: str, sched: Schedule,
         load_T[i, :len(st.torques)] = st.torques
         load_s[i, :len(st.slopes)] = st.slopes
         load_t[i, :len(st.times)] = st.times
-    rec = np.zeros((n, sched.n_records, len(REC_COLUMNS)))
-    codes = np.zeros(n, dtype=np.int64)
-    fail_k = np.zeros(n, dtype=np.int64)
+    inputs = (consts, govs, econsts, curve_w, curve_T, states, load_k, load_T, load_s, load_t,
+              n_load)
+    first, which = distinct(inputs)
+    if len(first) < n:  # the same design more than once: integrated once
+        inputs = tuple(a[first] for a in inputs)
+        states = inputs[5]
+    m = len(first)
+    rec = np.zeros((m, sched.n_records, len(REC_COLUMNS)))
+    codes = np.zeros(m, dtype=np.int64)
+    fail_k = np.zeros(m, dtype=np.int64)
     previous = numba.get_num_threads()
     if threads:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
-        run_all(consts, govs, econsts, curve_w, curve_T, states, load_k, load_T, load_s, load_t,
-                n_load, sched.Ts, sched.timestep, sched.substeps, sched.n_steps, sched.every,
+        run_all(*inputs, sched.Ts, sched.timestep, sched.substeps, sched.n_steps, sched.every,
                 rec, codes, fail_k)
     finally:
         numba.set_num_threads(previous)
     wall = (time.perf_counter() - start) / n
     out: list[Result | Exception] = []
-    for i, p in enumerate(ps):
+    for p, i in zip(ps, which.tolist(), strict=True):
         if codes[i] == NONFINITE:
             state = dict(zip(STATE[:p.n_states], states[i].tolist(), strict=False))
             out.append(unstable_error("compiled", float(fail_k[i] * sched.Ts), state))

@@ -44,6 +44,9 @@ from ..model.springs import natural_length
  C_MTVS, C_KTVS, C_RTVS, C_GAIN,
  C_EXT, C_FPRE2, C_XMIN, C_XMAX, C_KSTOP, C_RSTOP, C_TAU, C_TAUD, C_BETA, C_KC, C_CC, C_JGEN,
  C_BASE, C_INVM, C_INVMT, C_NORD, C_ORD) = range(34)
+#: The constants only the sliders' equations read (:func:`rates` reads them only where
+#: ``C_VIF`` is set): a FIF's sliders are fixed, and these have no effect on its run.
+SLIDER_ONLY = (C_RS, C_K2, C_RI2, C_L0, C_RMIN, C_RMAX, C_KPAD, C_RPAD, C_G, C_INVM, C_FPRE2)
 #: Engine orders a design may have; order ``i`` takes the :data:`ORDER_SLOTS` constants from
 #: ``C_ORD + ORDER_SLOTS*i``: the order ``k``, the amplitude at zero mean torque, the phase,
 #: the gain on the torque, and the phase's cosine and sine.

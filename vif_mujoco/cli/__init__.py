@@ -163,12 +163,14 @@ def wrapped_interrupt(exc: BaseException) -> Interrupted | None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     from ..outputs import published_count
+    from .options import start_workers
 
     since = published_count()
     try:
         with stop_signals_raise():
             argv = sys.argv[1:] if argv is None else list(argv)
             args = build_parser(_command(argv)).parse_args(argv)
+            start_workers(args)
             return int(args.func(args) or 0)
     except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C outside the main thread
         stop = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)

@@ -265,6 +265,19 @@ def add_multi_run_options(parser: argparse.ArgumentParser, what: str, table: str
     add_parallel_options(parser)
 
 
+def start_workers(args: argparse.Namespace) -> None:
+    """For a command that will run on this machine's process pool, start its forkserver now.
+
+    The forkserver readies what the workers need while the command reads its input and builds
+    its runs (:func:`vif_mujoco.runs.parallel.start_forkserver`); a command without
+    ``--executor`` (not a study) starts nothing.
+    """
+    from ..runs.parallel import default_workers, start_forkserver
+
+    if getattr(args, "executor", None) == "process" and (args.workers or default_workers()) > 1:
+        start_forkserver()
+
+
 def study_executor(args: argparse.Namespace):
     """:func:`executor_from_args`, after the compiled study's warning and compile notice.
 

@@ -49,14 +49,35 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+#: What the forkserver imports before it forks workers: the parent's main module (Python's
+#: default) and :mod:`vif_mujoco.runs.preload` (the workers' modules and compiled kernel).
+PRELOAD = ("__main__", "vif_mujoco.runs.preload")
+
+
 def mp_context() -> multiprocessing.context.BaseContext:
     """The start method of worker processes: forkserver where available.
 
     Not fork: the caller may hold threads (an EGL renderer's, a Dask client's) that a forked
-    child would inherit half-locked.
+    child would inherit half-locked. The forkserver itself holds none: it imports
+    :data:`PRELOAD` once, and each worker forked from it starts with those loaded.
     """
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else None)
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context(None)
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(list(PRELOAD))
+    return ctx
+
+
+def start_forkserver() -> None:
+    """Start the workers' forkserver now, if it is the start method and not running yet.
+
+    It imports :data:`PRELOAD` in the background while this process goes on (reading its
+    input, building a study's runs), so that the pool's workers are ready sooner.
+    """
+    if mp_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def stop_forkserver() -> None:

@@ -169,18 +169,31 @@ def failure(index: int, exc: BaseException) -> Outcome:
     return Outcome(index, "error", last)
 
 
-def _finish(index: int, res: Result, keep_results, with_metrics: bool) -> Outcome:
-    keep = (keep_results if isinstance(keep_results, bool) else index in keep_results)
+def _finish(done: list[tuple[int, Result]], keep_results, with_metrics: bool
+            ) -> dict[int, Outcome]:
+    """The Outcomes of finished runs ``(index, result)``, their metrics computed together."""
     if not with_metrics:
-        return Outcome(index, "stalled" if res.stalled else "ok", "", {}, res)
-    from ..analysis.metrics import run_metrics
+        return {i: Outcome(i, "stalled" if res.stalled else "ok", "", {}, res)
+                for i, res in done}
+    from ..analysis.metrics import run_metrics, run_metrics_many
 
     try:
-        row = run_metrics(res)
-    except Exception as exc:  # noqa: BLE001 - a run whose metrics fail fails alone
-        return failure(index, exc)
-    status = "stalled" if res.stalled else "ok"
-    return Outcome(index, status, "", row, res if keep else None)
+        rows = run_metrics_many([res for _, res in done])
+    except Exception:  # noqa: BLE001 - find the run whose metrics fail: it fails alone
+        rows = []
+        for i, res in done:
+            try:
+                rows.append(run_metrics(res))
+            except Exception as exc:  # noqa: BLE001
+                rows.append(failure(i, exc))
+    out = {}
+    for (i, res), row in zip(done, rows, strict=True):
+        if isinstance(row, Outcome):
+            out[i] = row
+            continue
+        keep = keep_results if isinstance(keep_results, bool) else i in keep_results
+        out[i] = Outcome(i, "stalled" if res.stalled else "ok", "", row, res if keep else None)
+    return out
 
 
 def run_chunk(jobs: Sequence[Job], backend: str, keep_results: bool | Collection[int] = False,
@@ -221,9 +234,13 @@ def run_chunk(jobs: Sequence[Job], backend: str, keep_results: bool | Collection
             if not group:
                 continue
             results = run_many([p for _, p in group], flywheel=fw)
+            done = []
             for (j, _), res in zip(group, results, strict=True):
-                out[j.index] = (failure(j.index, res) if isinstance(res, BaseException)
-                                else _finish(j.index, res, keep_results, with_metrics))
+                if isinstance(res, BaseException):
+                    out[j.index] = failure(j.index, res)
+                else:
+                    done.append((j.index, res))
+            out.update(_finish(done, keep_results, with_metrics))
     else:
         from ..backends import simulate
 
@@ -235,7 +252,7 @@ def run_chunk(jobs: Sequence[Job], backend: str, keep_results: bool | Collection
             except Exception as exc:  # noqa: BLE001
                 out[j.index] = failure(j.index, exc)
                 continue
-            out[j.index] = _finish(j.index, res, keep_results, with_metrics)
+            out.update(_finish([(j.index, res)], keep_results, with_metrics))
     return [out[j.index] for j in jobs]
 
 
