@@ -45,6 +45,10 @@ from .steps import (  # noqa: F401 - the steps' metrics are part of the metrics'
     steps_of,
 )
 
+#: Most samples of all runs computed together by :func:`run_metrics_many` (so its arrays,
+#: ``(runs, samples)``, are about 1 MB: larger ones leave the cache and run slower a sample).
+BATCH_SAMPLES = 131_072
+
 
 def integral_squared_error(t: np.ndarray, omega: np.ndarray, omega_ref: float):
     """``int (omega_ref - omega)^2 dt`` by the trapezoid rule [rad^2/s].
@@ -158,10 +162,14 @@ def run_metrics_many(results: Sequence[Result], band_pct: float = 2.0,
                "V_pu" in r.extra)
         groups.setdefault(key, []).append(i)
     rows: list[dict] = [{} for _ in results]
-    for idx in groups.values():
-        runs = Runs([results[i] for i in idx])
-        for i, row in zip(idx, _rows(runs, band_pct, window_s), strict=True):
-            rows[i] = row
+    for same in groups.values():
+        # A batch's arrays stay in the cache: about a megabyte each.
+        size = max(1, BATCH_SAMPLES // len(results[same[0]].time_s))
+        for at in range(0, len(same), size):
+            idx = same[at: at + size]
+            runs = Runs([results[i] for i in idx])
+            for i, row in zip(idx, _rows(runs, band_pct, window_s), strict=True):
+                rows[i] = row
     return rows
 
 

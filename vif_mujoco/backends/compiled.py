@@ -155,13 +155,12 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
             T_load = electrical.sample(ec, es, electrical.share_of(ec, T_prof), w_e, Ts)
         if due == 0:
             due = every
-            r = rec[j]
             T_shaft = plant.shaft_torque(c, s, T_de)
-            r[0], r[1], r[2], r[3], r[4], r[5], r[6] = (k * Ts, omega, s[2], s[4], x, T_shaft,
-                                                        T_load)
-            r[7], r[8], r[9] = s[-1], T_st, plant.order_torque(c, s[0], T_shaft)
-            r[10], r[11] = es[electrical.S_V], 1e-3 * es[electrical.S_PE]
-            r[12], r[13] = gs[gov_math.GS_BOOST], gs[gov_math.GS_WSET]
+            rec[0, j], rec[1, j], rec[2, j], rec[3, j] = k * Ts, omega, s[2], s[4]
+            rec[4, j], rec[5, j], rec[6, j] = x, T_shaft, T_load
+            rec[7, j], rec[8, j], rec[9, j] = s[-1], T_st, plant.order_torque(c, s[0], T_shaft)
+            rec[10, j], rec[11, j] = es[electrical.S_V], 1e-3 * es[electrical.S_PE]
+            rec[12, j], rec[13, j] = gs[gov_math.GS_BOOST], gs[gov_math.GS_WSET]
             j += 1
         due -= 1
         if extended and gov_math.stalled(g, gs, omega, T_prof):
@@ -334,7 +333,8 @@ def _run_group(ps: list[Params], flywheel: str, sched: Schedule,
         inputs = tuple(a[first] for a in inputs)
         states = inputs[5]
     m = len(first)
-    rec = np.zeros((m, sched.n_records, len(REC_COLUMNS)))
+    # A column of a design's record is contiguous: its Result's columns are copied as rows.
+    rec = np.zeros((m, len(REC_COLUMNS), sched.n_records))
     codes = np.zeros(m, dtype=np.int64)
     fail_k = np.zeros(m, dtype=np.int64)
     previous = numba.get_num_threads()
@@ -359,7 +359,7 @@ def _run_group(ps: list[Params], flywheel: str, sched: Schedule,
         if codes[i] == STALLED:
             rows, stall = int(fail_k[i]) // sched.every + 1, float(fail_k[i] * sched.Ts)
         try:
-            out.append(Recorder.from_arrays(rec[i][:rows, cols], extra).result(
+            out.append(Recorder.from_arrays(rec[i][cols, :rows].T, extra).result(
                 p, flywheel, "compiled", wall, stalled_at_s=stall))
         except SimulationError as exc:
             out.append(exc)

@@ -235,7 +235,10 @@ def rates(c, y, T_de: float, u: float, T_load: float, T_st: float) -> tuple:
         # Slider 1 at theta, slider 2 at theta + pi; gravity along world -y.
         torque += -m * g * co * (r1 - r2)
         a1 = slider_accel(c, w, r1, v1, -g * s)
-        a2 = slider_accel(c, w, r2, v2, g * s)
+        if g == 0.0 and r2 == r1 and v2 == v1:
+            a2 = a1  # without gravity two sliders in one state feel the same force, bit for bit
+        else:
+            a2 = slider_accel(c, w, r2, v2, g * s)
     else:
         a1 = a2 = 0.0
     return (w, torque / J, v1, a1, v2, a2, xd, xdd * c[C_INVMT], d_lag, d_th_gen, d_w_gen)
