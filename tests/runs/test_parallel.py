@@ -131,3 +131,33 @@ def test_pools_start_their_workers_from_a_forkserver_that_preloads():
     from multiprocessing import forkserver
 
     assert "vif_mujoco.runs.preload" in forkserver._forkserver._preload_modules
+
+
+def test_meanwhile_gives_the_value_or_raises_the_error_in_the_caller():
+    from vif_mujoco.runs.parallel import Meanwhile
+
+    assert Meanwhile(lambda: 42).result() == 42
+    with pytest.raises(ZeroDivisionError):
+        Meanwhile(lambda: 1 / 0).result()
+
+
+def test_a_thread_at_work_on_a_terminated_pool_stops_and_starts_no_worker():
+    # The report checks its designs in a thread while it draws; a stop terminates the pool
+    # under it. The thread's wait must end, and it must not start workers to run a task again.
+    from vif_mujoco.runs.parallel import Meanwhile
+
+    pool = WorkerPool(1)
+    pool.submit(time.sleep, 60)
+
+    def drain():
+        while True:
+            end = pool.next_end()
+            if end.status == "lost":  # as run_jobs runs a lost task again
+                pool.submit(time.sleep, 60)
+
+    work = Meanwhile(drain)
+    time.sleep(0.5)
+    pool.terminate()
+    with pytest.raises(RuntimeError, match="closed"):
+        work.result()
+    assert pool.pids() == []

@@ -196,6 +196,7 @@ class WorkerPool:
         self._running: dict[int, _Worker] = {}
         self._next_id = 0
         self.lost_workers = 0
+        self._closed = False
 
     def _spawn(self) -> _Worker:
         conn, child = self._ctx.Pipe(duplex=True)
@@ -214,7 +215,14 @@ class WorkerPool:
         return [w.process.pid for w in self._workers if w.process.pid is not None]
 
     def submit(self, fn: Callable, *args) -> int:
-        """Queue ``fn(*args)`` (both picklable); return the task's id."""
+        """Queue ``fn(*args)`` (both picklable); return the task's id.
+
+        Raises:
+            RuntimeError: once the pool is closed or terminated (a thread still at work on
+                it, say, when the study stops).
+        """
+        if self._closed:
+            raise RuntimeError("the worker pool is closed")
         task_id = self._next_id
         self._next_id += 1
         self._queue.append((task_id, fn, args))
@@ -261,6 +269,8 @@ class WorkerPool:
             raise RuntimeError("no task pending")
         while True:
             busy = list(self._running.values())
+            if not busy:  # terminated meanwhile (from another thread): nothing will end
+                raise RuntimeError("the worker pool is closed")
             waits = [w.conn for w in busy] + [w.process.sentinel for w in busy]
             ready = set(multiprocessing.connection.wait(waits))
             for w in busy:
@@ -292,6 +302,7 @@ class WorkerPool:
 
     def close(self) -> None:
         """Let every worker exit once idle (pending tasks are dropped)."""
+        self._closed = True
         self._queue.clear()
         for w in list(self._workers):
             if w.task is None:
@@ -303,6 +314,7 @@ class WorkerPool:
 
     def terminate(self) -> None:
         """End every worker now (SIGTERM, then SIGKILL after a second); drop every task."""
+        self._closed = True
         self._queue.clear()
         self._running.clear()
         workers, self._workers = list(self._workers), []
@@ -331,6 +343,36 @@ class WorkerPool:
             # leave nothing behind, the forkserver included.
             self.terminate()
             stop_forkserver()
+
+
+class Meanwhile:
+    """``fn()`` in a thread of this process while the caller goes on; :meth:`result` waits.
+
+    For work that mostly waits on a pool's workers (a study's check against MuJoCo) while
+    this process does its own (the report's figures). A daemon thread: a caller that stops
+    (Ctrl-C reaches the main thread only) terminates the pool, which ends the thread's wait
+    with an error no one reads, and does not wait for it.
+    """
+
+    def __init__(self, fn: Callable[[], Any]):
+        self._value: Any = None
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(fn,), daemon=True,
+                                        name="vif-mujoco meanwhile")
+        self._thread.start()
+
+    def _run(self, fn: Callable[[], Any]) -> None:
+        try:
+            self._value = fn()
+        except BaseException as exc:  # noqa: BLE001 - raised in the caller's thread
+            self._error = exc
+
+    def result(self) -> Any:
+        """Wait for ``fn`` and return its value, or raise what it raised."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value
 
 
 @contextlib.contextmanager

@@ -20,14 +20,17 @@ published tests, with their alternators) in :mod:`.validated`.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from ...errors import OutputError
 from ...outputs import Staging, as_path, prepare_study_dir
 from ...runs import verify
 from ...runs.journal import Journal, identity
+from ...runs.parallel import Meanwhile
 from ...runs.plan import Runs
 from ...runs.runner import raise_if_lost, run_jobs, study_pool
 from ..design import evaluate
@@ -118,13 +121,21 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
                 run_jobs(todo, backend=backend, workers=workers, executor=executor,
                          keep_results=kept, progress=progress, label="report",
                          on_outcomes=journal.append, pool=pool)
-            write_runs()
             outcomes = [journal.done[j.index] for j in plan.jobs]
-            raise_if_lost(outcomes, "report", out / "runs.csv")
-            # Every run is in the journal and runs.csv: a stop from here on (the check
-            # against MuJoCo, the figures and text) keeps them as a stop during the runs does.
-            checks, findings = _write(out, plan, outcomes, backend, verify_count, workers,
-                                      executor, start, pool, by_size)
+            if any(o.status == "lost" for o in outcomes):
+                write_runs()
+                raise_if_lost(outcomes, "report", out / "runs.csv")
+            # Every run is in the journal: a stop from here on (the check against MuJoCo, the
+            # figures and text) keeps them as a stop during the runs does. The check runs on
+            # the pool's workers while this process writes runs.csv and draws the figures.
+            check = functools.partial(
+                verify.check_study, plan.jobs, outcomes, backend=backend, count=verify_count,
+                workers=workers, executor=executor, pool=pool,
+                also=[(_genset_job(plan), f"{genset.ENGINE} load acceptance")])
+            checking = Meanwhile(check) if pool is not None else None
+            write_runs()
+            checks, findings = _write(out, plan, outcomes, checking.result if checking
+                                      else check, backend, start, by_size)
     except KeyboardInterrupt as exc:
         write_runs()
         raise journal.interrupted(exc, len(plan.jobs), out / "runs.csv") from None
@@ -132,23 +143,26 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
     return findings
 
 
-def _write(out: Path, plan: ReportPlan, outcomes: list, backend: str, verify_count: int,
-           workers: int | None, executor, start: float, pool=None, by_size: str = ""):
-    """Verify the study and write the report's text, figures and claims (all together).
+def _genset_job(plan: ReportPlan):
+    """The genset's VIF through the load steps, where the sliders move most: verified too.
+
+    The genset's physics (pulses, torque build-up, coupling) is then checked on MuJoCo.
+    """
+    return plan.jobs[plan.tags.index((genset.KIND, "acceptance", "vif"))]
+
+
+def _write(out: Path, plan: ReportPlan, outcomes: list, checks_of: Callable[[], list],
+           backend: str, start: float, by_size: str = ""):
+    """Write the report's text, figures and claims (all together), with the study's check.
+
+    ``checks_of()`` gives the check against MuJoCo (:func:`vif_mujoco.runs.verify.check_study`),
+    called once the figures are drawn (it may be running meanwhile).
 
     Returns:
         ``(checks, findings)``.
     """
     runs = Runs(plan, outcomes)
-    # The genset's physics (pulses, torque build-up, coupling) is verified too: its VIF
-    # through the load steps, where the sliders move most.
-    g_job = plan.jobs[plan.tags.index((genset.KIND, "acceptance", "vif"))]
-    checks = verify.check_study(plan.jobs, outcomes, backend=backend, count=verify_count,
-                                workers=workers, executor=executor, pool=pool,
-                                also=[(g_job, f"{genset.ENGINE} load acceptance")])
     with Staging(out) as st:
-        if checks:
-            st.write_text("verify.json", verify.summary_text(checks))
         figures = {"speed": plots.speed_by_engine(runs, st),
                    "claims": plots.parameter_effects(runs, plan, st)}
         jde = analysis.jde_study(runs, plan.j_de)
@@ -161,6 +175,9 @@ def _write(out: Path, plan: ReportPlan, outcomes: list, backend: str, verify_cou
         g = genset.study(runs, exploration, profile_load=(
             genset.profile_params(plan.load_profile).load if plan.load_profile else None))
         figures.update(genset_plots.all_figures(runs, g, st))
+        checks = checks_of()
+        if checks:
+            st.write_text("verify.json", verify.summary_text(checks))
         findings = Findings(runs, plan, claims, jde, space, figures,
                             time.perf_counter() - start, backend, checks, g,
                             validated.study(runs, quick=plan.quick))
