@@ -37,3 +37,27 @@ def test_pick_skips_failed_and_chattering_runs():
 def test_pick_of_nothing_is_nothing():
     jobs, outs = _study([{"dev_max_pct": 1.0}])
     assert verify.pick(jobs, outs, 0) == []
+
+
+def test_the_guess_is_what_pick_spreads_when_every_run_succeeds():
+    for n, count in ((1, 2), (7, 2), (11, 3), (40, 4)):
+        jobs, outs = _study([{"dev_max_pct": 1.0, "r1_min_m": 0.1}] * n)
+        spread = [j for j, why in verify.pick(jobs, outs, count) if why == "spread"]
+        assert verify.guess(jobs, count) == spread
+    assert verify.guess(jobs, 0) == []
+
+
+def test_a_design_already_run_on_mujoco_is_compared_with_that_run():
+    from vif_mujoco import Params
+    from vif_mujoco.model.params import to_dict
+    from vif_mujoco.runs.runner import run_chunk
+
+    job = Job(0, "vif", to_dict(Params().replace(**{"sim.duration": 3.5})))
+    (compiled,) = run_chunk([job], "compiled", with_metrics=False)
+    # Handed the compiled run itself as the "MuJoCo" run, the check finds no difference at
+    # all: it compared with what it was given instead of running MuJoCo (which differs by
+    # round-off and more once the load steps at 3 s).
+    (check,) = verify.verify([(job, "spread")], workers=1, reference={0: compiled})
+    assert check.status == "ok" and check.omega_max_diff_rad_s == 0.0
+    (fresh,) = verify.verify([(job, "spread")], workers=1)
+    assert fresh.status == "ok" and fresh.omega_max_diff_rad_s > 0.0

@@ -11,16 +11,17 @@ if any does not, :class:`~vif_mujoco.errors.VerificationError` says which.
 from __future__ import annotations
 
 import concurrent.futures
+import functools
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ..backends import AGREE_OMEGA_RAD_S, AGREE_RADIUS_M, compare
 from ..errors import VerificationError
-from .parallel import WorkerPool
+from .parallel import Meanwhile, WorkerPool
 from .runner import Job, Outcome, run_jobs
 
 #: Designs verified by default.
@@ -60,6 +61,42 @@ class Check:
     error: str = ""
 
 
+def _spread(items: Sequence, count: int) -> list:
+    """``count`` of ``items`` at evenly spaced positions, the first and the last among them."""
+    if count <= 0 or not items:
+        return []
+    return [items[int(pos)] for pos in
+            np.unique(np.linspace(0, len(items) - 1, min(count, len(items))).round())]
+
+
+def guess(jobs: Sequence[Job], count: int) -> list[Job]:
+    """The designs :func:`pick` spreads over a study if every run succeeds.
+
+    So that a study can run them on MuJoCo while its own runs go on (:func:`reference_runs`);
+    those :func:`pick` does not choose after all cost only that time.
+    """
+    return _spread(jobs, count)
+
+
+def reference_runs(jobs: Sequence[Job]) -> dict[int, Outcome]:
+    """The MuJoCo runs :func:`verify` compares with, in this process; by job index."""
+    outcomes = run_jobs(jobs, backend="mujoco", workers=1, with_metrics=False, progress=False)
+    return {o.index: o for o in outcomes}
+
+
+def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
+                    pool: WorkerPool | None) -> Callable[[], dict[int, Outcome] | None]:
+    """Start the MuJoCo runs of :func:`guess` now, in a thread of this process.
+
+    For a compiled study on a worker pool: this process has a core to spare while the workers
+    start and run. Returns what gives those runs once they are done (:func:`verify`'s
+    ``reference``), or None for any other study.
+    """
+    if pool is None or backend != "compiled" or count <= 0:
+        return lambda: None
+    return Meanwhile(functools.partial(reference_runs, guess(jobs, count))).result
+
+
 def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[tuple[Job, str]]:
     """The designs to verify: ``count`` spread evenly over the study, plus the extremes.
 
@@ -72,8 +109,7 @@ def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[t
           and not o.metrics.get("stop_impacts", 0.0) > CHATTER_IMPACTS]
     chosen: dict[int, tuple[Job, str]] = {}
     if count > 0 and ok:
-        for pos in np.unique(np.linspace(0, len(ok) - 1, min(count, len(ok))).round()):
-            j = ok[int(pos)][0]
+        for j, _ in _spread(ok, count):
             chosen.setdefault(j.index, (j, "spread"))
         for key, best in EXTREMES:
             valued = [(o.metrics[key], j) for j, o in ok
@@ -86,7 +122,8 @@ def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[t
 
 def verify(chosen: Sequence[tuple[Job, str]], *, workers: int | None = None,
            executor: concurrent.futures.Executor | None = None,
-           pool: WorkerPool | None = None) -> list[Check]:
+           pool: WorkerPool | None = None,
+           reference: dict[int, Outcome] | None = None) -> list[Check]:
     """Run each chosen design on the compiled and the MuJoCo backend and compare them.
 
     Args:
@@ -95,6 +132,8 @@ def verify(chosen: Sequence[tuple[Job, str]], *, workers: int | None = None,
         executor: a ``concurrent.futures`` executor (e.g. Dask's); default a process pool.
         pool: the study's worker pool (:func:`~vif_mujoco.runs.runner.study_pool`), whose
             workers have the compiled kernel loaded: both re-runs go there.
+        reference: MuJoCo runs made already (:func:`reference_runs`), by job index: a
+            chosen design among them is not run on MuJoCo again.
 
     Returns:
         One :class:`Check` per design, in order.
@@ -104,10 +143,14 @@ def verify(chosen: Sequence[tuple[Job, str]], *, workers: int | None = None,
         return []
     compiled = run_jobs(jobs, backend="compiled", workers=1, with_metrics=False,
                         progress=False, pool=pool)
-    reference = run_jobs(jobs, backend="mujoco", workers=workers, executor=executor,
-                         with_metrics=False, progress=False, pool=pool)
+    done = {i: o for i, o in (reference or {}).items() if o.result is not None}
+    more = run_jobs([j for j in jobs if j.index not in done], backend="mujoco",
+                    workers=workers, executor=executor, with_metrics=False, progress=False,
+                    pool=pool)
+    done.update((o.index, o) for o in more)
     checks = []
-    for (job, why), c, m in zip(chosen, compiled, reference, strict=True):
+    for (job, why), c in zip(chosen, compiled, strict=True):
+        m = done[job.index]
         if c.status != "ok" or m.status != "ok":
             bad = c if c.status != "ok" else m
             which = "compiled" if bad is c else "mujoco"
@@ -123,7 +166,8 @@ def verify(chosen: Sequence[tuple[Job, str]], *, workers: int | None = None,
 def check_study(jobs: Sequence[Job], outcomes: Sequence[Outcome], *, backend: str, count: int,
                 workers: int | None = None, executor: concurrent.futures.Executor | None = None,
                 also: Sequence[tuple[Job, str]] = (),
-                pool: WorkerPool | None = None) -> list[Check]:
+                pool: WorkerPool | None = None,
+                reference: dict[int, Outcome] | None = None) -> list[Check]:
     """A finished study's check against MuJoCo: :func:`pick` and :func:`verify`.
 
     Only a compiled study with ``count > 0`` is checked (an empty list otherwise).
@@ -137,6 +181,7 @@ def check_study(jobs: Sequence[Job], outcomes: Sequence[Outcome], *, backend: st
         executor: a ``concurrent.futures`` executor (e.g. Dask's); default a process pool.
         also: further ``(job, why)`` to verify, if they succeeded and are not picked already.
         pool: the study's worker pool, if it has one (:func:`verify`).
+        reference: MuJoCo runs made already, by job index (:func:`verify`).
     """
     if backend != "compiled" or count <= 0:
         return []
@@ -145,7 +190,7 @@ def check_study(jobs: Sequence[Job], outcomes: Sequence[Outcome], *, backend: st
     status = {j.index: o.status for j, o in zip(jobs, outcomes, strict=True)}
     chosen += [(j, why) for j, why in also if status.get(j.index) == "ok"
                and j.index not in picked]
-    return verify(chosen, workers=workers, executor=executor, pool=pool)
+    return verify(chosen, workers=workers, executor=executor, pool=pool, reference=reference)
 
 
 def summary(checks: Sequence[Check]) -> dict:

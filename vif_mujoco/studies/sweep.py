@@ -279,8 +279,7 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
         timeseries: also write each run's time series to ``out/timeseries/``.
         progress: progress bar on stderr.
         verify_count: with the compiled backend, designs spread over the sweep to verify on
-            MuJoCo (plus the extremes; see :func:`vif_mujoco.runs.verify.pick`); written to
-            ``out/verify.json``; 0 verifies none.
+            MuJoCo (and the extremes: :func:`vif_mujoco.runs.verify.pick`); 0 verifies none.
         about: the arguments that make the runs (recorded in the journal and
             ``sweep.json``); a resume with other runs is told which of them differ.
         settings: how the sweep runs (executor, ...), recorded in ``sweep.json`` only.
@@ -291,8 +290,8 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
         The contents of ``sweep.json``.
 
     Raises:
-        OutputError: ``out`` cannot be written, holds a sweep and neither ``resume`` nor
-            ``overwrite`` is given, or holds another sweep (other runs) to ``resume``.
+        OutputError: ``out`` cannot be written or is refused (another sweep to resume, or
+            a sweep without ``resume`` or ``overwrite``).
         Interrupted: on Ctrl-C or SIGTERM, after writing what finished (``kept`` says what).
         VerificationError: if a verified design disagrees with MuJoCo (after writing).
     """
@@ -335,6 +334,7 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
     start = time.perf_counter()
     try:
         with study_pool(workers, executor) as pool:
+            reference = verify.early_reference(runs, backend=backend, count=verify_count, pool=pool)
             with journal:
                 write_tables("running", 0.0)
                 run_jobs(todo, backend=backend, workers=workers, executor=executor,
@@ -344,7 +344,8 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
             # tables) is stopped as cleanly as the runs, the table complete for what finished.
             checks = verify.check_study(runs, [journal.done[r.index] for r in runs],
                                         backend=backend, count=verify_count, workers=workers,
-                                        executor=executor, pool=pool)
+                                        executor=executor, pool=pool,
+                                        reference=reference())
         if checks:
             write_text(out / VERIFY, verify.summary_text(checks))
         lost = any(o.status == "lost" for o in journal.done.values())
