@@ -100,12 +100,13 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path):
 
 
 def test_a_worker_forked_after_the_preload_runs_the_compiled_kernel(tmp_path):
-    # The forkserver imports vif_mujoco.runs.preload, then forks every worker: what it loads
-    # must leave the process safe to fork (no thread, no OpenMP runtime started), and the
-    # child must run the kernel (numba aborts a child forked after GNU OpenMP started).
+    # The forkserver imports parallel.PRELOAD, then forks every worker: what it loads must
+    # leave the process safe to fork (no thread started), and the child must run the kernel.
     script = textwrap.dedent("""
-        import os, threading
-        import vif_mujoco.runs.preload
+        import importlib, os, threading
+        from vif_mujoco.runs.parallel import PRELOAD
+        for name in PRELOAD[1:]:
+            importlib.import_module(name)
         assert threading.active_count() == 1
         pid = os.fork()
         if pid == 0:
@@ -122,6 +123,31 @@ def test_a_worker_forked_after_the_preload_runs_the_compiled_kernel(tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+def test_workers_run_the_callers_package_not_one_in_the_working_directory(tmp_path):
+    # Python 3.11's forkserver imports its preload with its own path, on which the working
+    # directory comes first: a package of the same name there (a checkout beside an
+    # installed copy) must not become the workers'.
+    fake = tmp_path / "vif_mujoco" / "backends"
+    fake.mkdir(parents=True)
+    (tmp_path / "vif_mujoco" / "__init__.py").write_text("")
+    (fake / "__init__.py").write_text("")
+    (fake / "mjcf.py").write_text("def model_path():\n    return 'the fake'\n")
+    script = textwrap.dedent("""
+        import sys
+        sys.path[:] = [p for p in sys.path if p not in ("", ".")]  # the caller's own package
+        from vif_mujoco.backends import mjcf
+        from vif_mujoco.runs.parallel import WorkerPool
+        with WorkerPool(1) as pool:
+            pool.submit(mjcf.model_path)
+            end = pool.next_end()
+        print(end.status, end.value, mjcf.model_path())
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    status, worker, caller = proc.stdout.split()
+    assert status == "done" and worker == caller and worker.endswith("vif_engine.xml")
+
+
 def test_pools_start_their_workers_from_a_forkserver_that_preloads():
     from vif_mujoco.runs import parallel
 
@@ -130,7 +156,7 @@ def test_pools_start_their_workers_from_a_forkserver_that_preloads():
         pytest.skip("no forkserver on this platform")
     from multiprocessing import forkserver
 
-    assert "vif_mujoco.runs.preload" in forkserver._forkserver._preload_modules
+    assert list(parallel.PRELOAD) == forkserver._forkserver._preload_modules
 
 
 def test_meanwhile_gives_the_value_or_raises_the_error_in_the_caller():

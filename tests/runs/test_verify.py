@@ -61,3 +61,16 @@ def test_a_design_already_run_on_mujoco_is_compared_with_that_run():
     assert check.status == "ok" and check.omega_max_diff_rad_s == 0.0
     (fresh,) = verify.verify([(job, "spread")], workers=1)
     assert fresh.status == "ok" and fresh.omega_max_diff_rad_s > 0.0
+
+
+def test_the_early_reference_is_only_a_head_start(monkeypatch):
+    jobs, _ = _study([{"dev_max_pct": 1.0}] * 5)
+    assert verify.early_reference(jobs, backend="compiled", count=2, pool=None)() is None
+    assert verify.early_reference(jobs, backend="mujoco", count=2, pool=object())() is None
+
+    def broken(chosen):
+        raise OSError("no MuJoCo here")
+
+    monkeypatch.setattr(verify, "reference_runs", broken)
+    # A failure there is not the study's: the check runs its designs itself.
+    assert verify.early_reference(jobs, backend="compiled", count=2, pool=object())() is None

@@ -50,8 +50,13 @@ def default_workers() -> int:
 
 
 #: What the forkserver imports before it forks workers: the parent's main module (Python's
-#: default) and :mod:`vif_mujoco.runs.preload` (the workers' modules and compiled kernel).
-PRELOAD = ("__main__", "vif_mujoco.runs.preload")
+#: default) and the third-party modules every worker loads (numba's array module imports
+#: scipy's BLAS when it loads a kernel). About 0.7 s of imports done once: a worker then
+#: loads the kernel in about 0.4 s instead of 1.2 s. Not this package: Python 3.11's
+#: forkserver imports with its own path, on which a checkout in the working directory comes
+#: before the installed package the caller runs; a worker imports the package after taking
+#: the caller's path. Nothing here starts a thread of Python's.
+PRELOAD = ("__main__", "numpy", "scipy.linalg", "numba", "numba.np.arraymath", "mujoco")
 
 
 def mp_context() -> multiprocessing.context.BaseContext:

@@ -90,11 +90,20 @@ def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
 
     For a compiled study on a worker pool: this process has a core to spare while the workers
     start and run. Returns what gives those runs once they are done (:func:`verify`'s
-    ``reference``), or None for any other study.
+    ``reference``): None for any other study, or if they failed (the check then runs its
+    designs itself).
     """
     if pool is None or backend != "compiled" or count <= 0:
         return lambda: None
-    return Meanwhile(functools.partial(reference_runs, guess(jobs, count))).result
+    early = Meanwhile(functools.partial(reference_runs, guess(jobs, count)))
+
+    def reference() -> dict[int, Outcome] | None:
+        try:
+            return early.result()
+        except Exception:  # noqa: BLE001 - only a head start: the check runs them itself
+            return None
+
+    return reference
 
 
 def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[tuple[Job, str]]:
