@@ -34,7 +34,7 @@ from .steps import (  # noqa: F401 - the steps' metrics are part of the metrics'
     DRIFT_FRAC,
     MIN_STEP_NM,
     WINDOW_S,
-    Runs,
+    RunBatch,
     StepMetrics,
     VoltageStep,
     float_rows,
@@ -167,7 +167,7 @@ def run_metrics_many(results: Sequence[Result], band_pct: float = 2.0,
         size = max(1, BATCH_SAMPLES // len(results[same[0]].time_s))
         for at in range(0, len(same), size):
             idx = same[at: at + size]
-            runs = Runs([results[i] for i in idx])
+            runs = RunBatch([results[i] for i in idx])
             for i, row in zip(idx, _rows(runs, band_pct, window_s), strict=True):
                 rows[i] = row
     return rows
@@ -179,7 +179,7 @@ def _step_key(index: int, name: str) -> str:
     return f"step{index}_{name}"
 
 
-def _rows(runs: Runs, band_pct: float, window_s: float) -> list[dict[str, float | str]]:
+def _rows(runs: RunBatch, band_pct: float, window_s: float) -> list[dict[str, float | str]]:
     """The :func:`run_metrics` rows of ``runs``."""
     t, steady, w_ref = runs.t, runs.steady, runs.w_ref
     steps = steps_of(runs, band_pct, window_s)

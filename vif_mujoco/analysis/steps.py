@@ -41,8 +41,8 @@ speed that still follows a ramp counts as drifting (not recovered). Read them as
 response to the jump with the ramp in it, not as ISO 8528-5 steps from a steady state.
 
 The steps of many runs that share their sample times and load (a chunk of a study) are
-computed together (:class:`Runs`): each numpy call on all of them, each run's values those it
-has alone (numpy reduces each row of a 2-D array by itself).
+computed together (:class:`RunBatch`): each numpy call on all of them, each run's values
+those it has alone (numpy reduces each row of a 2-D array by itself).
 """
 
 from __future__ import annotations
@@ -350,11 +350,11 @@ def step_metrics(result: Result, band_pct: float = 2.0,
     Returns:
         One :class:`StepMetrics` per load change, in time order.
     """
-    runs = Runs([result])
+    runs = RunBatch([result])
     return steps_of(runs, band_pct, window_s)[0]
 
 
-class Runs:
+class RunBatch:
     """Runs that share their sample times, load, rated speed and recorded columns, stacked.
 
     Each array is ``(runs, n)``: the judged speed ``w`` (:func:`judged_speed`), the recorded
@@ -391,7 +391,7 @@ def _cumulative(x: np.ndarray) -> np.ndarray:
     return np.concatenate([np.zeros((len(x), 1)), np.cumsum(x, axis=1)], axis=1)
 
 
-def steps_of(runs: Runs, band_pct: float = 2.0,
+def steps_of(runs: RunBatch, band_pct: float = 2.0,
              window_s: float = WINDOW_S) -> list[list[StepMetrics]]:
     """:func:`step_metrics` of each of ``runs``, computed for all of them at once."""
     p, t, w, w_ref, steady = runs.p, runs.t, runs.w, runs.w_ref, runs.steady
