@@ -40,6 +40,7 @@ from .steps import (  # noqa: F401 - the steps' metrics are part of the metrics'
     float_rows,
     judged_speed,
     recovery_time,
+    slider_energy,
     steady_speed,
     step_metrics,
     steps_of,
@@ -64,23 +65,6 @@ def integral_squared_error(t: np.ndarray, omega: np.ndarray, omega_ref: float):
     err2 = (omega_ref - omega) ** 2
     out = np.sum(0.5 * (err2[..., 1:] + err2[..., :-1]) * np.diff(t), axis=-1)
     return float(out) if np.ndim(out) == 0 else out
-
-
-def slider_energy(t: np.ndarray, omega: np.ndarray, J_vif: np.ndarray) -> np.ndarray:
-    """Running total of the energy the sliders give the shaft, ``-int omega^2 dJ`` [J].
-
-    Args:
-        t: sample times ``(n,)`` [s] (unused but for the shape check).
-        omega: speeds ``(n,)`` [rad/s].
-        J_vif: flywheel inertia ``(n,)`` [kg m^2].
-
-    Returns:
-        ``(n,)`` cumulative energy from the first sample, midpoint rule on each interval [J].
-    """
-    if len(t) != len(omega) or len(t) != len(J_vif):
-        raise ValueError("t, omega and J_vif must have the same length")
-    w_mid2 = (0.5 * (omega[1:] + omega[:-1])) ** 2
-    return np.concatenate([[0.0], np.cumsum(-w_mid2 * np.diff(J_vif))])
 
 
 def iso_steps(result: Result, steps: list[StepMetrics] | None = None) -> list[dict]:

@@ -287,6 +287,24 @@ def _recoveries(t: np.ndarray, absdev: np.ndarray, t_step: float, omega_ss: np.n
     return out
 
 
+def slider_energy(t: np.ndarray, omega: np.ndarray, J_vif: np.ndarray) -> np.ndarray:
+    """Running total of the energy the sliders give the shaft, ``-int omega^2 dJ`` [J].
+
+    Args:
+        t: sample times ``(n,)`` [s] (unused but for the shape check).
+        omega: speeds ``(n,)``, or ``(runs, n)`` [rad/s].
+        J_vif: flywheel inertia, the shape of ``omega`` [kg m^2].
+
+    Returns:
+        The cumulative energy from the first sample, midpoint rule on each interval, the shape
+        of ``omega`` [J].
+    """
+    if len(t) != np.shape(omega)[-1] or np.shape(omega) != np.shape(J_vif):
+        raise ValueError("t, omega and J_vif must have the same length")
+    w_mid2 = (0.5 * (omega[..., 1:] + omega[..., :-1])) ** 2
+    return _cumulative(-w_mid2 * np.diff(J_vif, axis=-1))
+
+
 def _voltage_steps(t: np.ndarray, v: np.ndarray, steady: _Steady, t_prev0: float, t0: float,
                    t1: float, kind: str, window_s: float):
     """Each run's pre/post steady voltage, deviation [% of rated] and recovery by class.
@@ -366,15 +384,23 @@ class RunBatch:
         first = self.results[0]
         self.t, self.p = first.time_s, first.params
         self.w_ref = self.p.engine.omega_ref
-        self.w = np.stack([judged_speed(r) for r in self.results])
+        judged = [judged_speed(r) for r in self.results]
+        self.w = np.stack(judged)
         self.steady = _Steady(self.t, self.w)
+        # Each column stacked once (the steps and the whole run's metrics read some of the
+        # same); the recorded speed is the judged one without firing pulses.
+        self._columns: dict[str, np.ndarray] = {}
+        if all(j is r.omega_rad_s for j, r in zip(judged, self.results, strict=True)):
+            self._columns["omega_rad_s"] = self.w
         self.v = (np.stack([r.extra["V_pu"] for r in self.results])
                   if "V_pu" in first.extra else None)
         self.phases = loads.phases(self.p.load, float(self.t[-1]))
 
     def column(self, name: str) -> np.ndarray:
         """A recorded column of every run ``(runs, n)``."""
-        return np.stack([getattr(r, name) for r in self.results])
+        if name not in self._columns:
+            self._columns[name] = np.stack([getattr(r, name) for r in self.results])
+        return self._columns[name]
 
 
 def float_rows(a: np.ndarray) -> list[list[float]]:
@@ -387,8 +413,8 @@ def float_rows(a: np.ndarray) -> list[list[float]]:
 
 
 def _cumulative(x: np.ndarray) -> np.ndarray:
-    """Running totals along each row ``(runs, n - 1)`` to ``(runs, n)``, from 0."""
-    return np.concatenate([np.zeros((len(x), 1)), np.cumsum(x, axis=1)], axis=1)
+    """Running totals along the last axis, ``(..., n - 1)`` to ``(..., n)``, from 0."""
+    return np.concatenate([np.zeros((*x.shape[:-1], 1)), np.cumsum(x, axis=-1)], axis=-1)
 
 
 def steps_of(runs: RunBatch, band_pct: float = 2.0,
@@ -398,12 +424,11 @@ def steps_of(runs: RunBatch, band_pct: float = 2.0,
     n = len(w)
     v_steady = _Steady(t, runs.v) if runs.v is not None else None
     # Running totals over the whole run, read at each phase's ends: the trapezoid rule's squared
-    # error, the sliders' energy (slider_energy's midpoint rule) and the spindle's travel.
+    # error, the sliders' energy and the spindle's travel.
     dt = np.diff(t)
     err2 = (w_ref - w) ** 2
     ise_cum = _cumulative(0.5 * (err2[:, 1:] + err2[:, :-1]) * dt)
-    e_cum = _cumulative(-(0.5 * (w[:, 1:] + w[:, :-1])) ** 2
-                        * np.diff(runs.column("J_vif_kgm2"), axis=1))
+    e_cum = slider_energy(t, w, runs.column("J_vif_kgm2"))
     travel_cum = _cumulative(np.abs(np.diff(runs.column("x_tvs_m"), axis=1)))
     out: list[list[StepMetrics]] = [[] for _ in range(n)]
     each = np.arange(n)

@@ -147,7 +147,7 @@ def _run_one(c, g, ec, curve_w, curve_T, y, load_k, load_T, load_s, load_t, n_lo
             e_prev = e
             if n_delay > 0:
                 u, line[head] = line[head], u
-                head = head + 1 if head + 1 < n_delay else 0
+                head = gov_math.next_slot(head, n_delay)
         T_st = gs[gov_math.GS_TST]
         T_load = T_prof
         if electric:

@@ -276,5 +276,4 @@ def shaft_torque(c, y, T_de: float) -> float:
 
 
 #: The functions the compiled backend compiles, callees before callers.
-KERNELS = (stop_force, pad_force, slider_accel, order_torque, lag_input, shaft_torque, rates,
-           n_states)
+KERNELS = (stop_force, pad_force, slider_accel, order_torque, lag_input, shaft_torque, rates)

@@ -199,8 +199,8 @@ class Recorder:
     def from_arrays(cls, data: np.ndarray, extra: tuple[str, ...] = ()) -> Recorder:
         """A full recorder holding ``data``, ``(n, 7 + len(extra))``, columns as recorded."""
         rec = cls.__new__(cls)
-        # Column-major: each of the Result's columns is then a contiguous array (a column
-        # taken by fancy indexing, as the compiled backend does, is column-major already).
+        # Column-major: each of the Result's columns is then a contiguous array (the compiled
+        # backend hands its record's rows transposed: column-major already, not copied).
         rec.data = np.asfortranarray(data, dtype=float)
         rec.extra = tuple(extra)
         rec.n = rec.i = len(rec.data)

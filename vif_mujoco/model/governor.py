@@ -91,6 +91,11 @@ def interp_held(x: float, xp, fp) -> float:
     return slope * (x - xp[j]) + fp[j]
 
 
+def next_slot(head: int, n: int) -> int:
+    """The slot after ``head`` in a ring of ``n`` (``(head + 1) % n`` without a division)."""
+    return head + 1 if head + 1 < n else 0
+
+
 def full_load(omega_rad_s: float, T_max: float, curve_omega, curve_torque) -> float:
     """The engine's full-load torque at speed ``omega`` [N m].
 
@@ -152,9 +157,9 @@ def starter_torque(omega: float, T_stall: float, omega_free: float) -> float:
 #: The functions the compiled backend compiles, callees before callers.
 def kernel_functions() -> tuple:
     """The governor's functions the compiled backend compiles, callees before callers."""
-    return (eq12_torque, pid_update, interp_held, full_load, combustion_sample, starter_torque,
-            speed_reference, smoke_limit, boost_step, controller_sample, stalled,
-            controller_state)
+    return (eq12_torque, pid_update, next_slot, interp_held, full_load, combustion_sample,
+            starter_torque, speed_reference, smoke_limit, boost_step, controller_sample,
+            stalled, controller_state)
 
 
 #: The extended controller's coefficients (:func:`coefficients`), by index.
@@ -252,11 +257,11 @@ def controller_sample(g, gs, line, dead, curve_w, curve_T, k: int, omega: float,
     if n_delay > 0:
         h = int(gs[GS_HEAD])
         u, line[h] = line[h], u
-        gs[GS_HEAD] = h + 1 if h + 1 < n_delay else 0  # (h + 1) % n_delay, without a division
+        gs[GS_HEAD] = next_slot(h, n_delay)
     if n_dead > 0:
         h = int(gs[GS_THEAD])
         T, dead[h] = dead[h], T
-        gs[GS_THEAD] = h + 1 if h + 1 < n_dead else 0
+        gs[GS_THEAD] = next_slot(h, n_dead)
     if g[G_BDECAY] > 0.0:
         gs[GS_BOOST] = boost_step(gs[GS_BOOST], T, T_full, g[G_BDECAY])
     if gs[GS_ENG] != 0.0 and omega > g[G_WCUT]:

@@ -61,7 +61,7 @@ class Check:
     error: str = ""
 
 
-def _spread(items: Sequence, count: int) -> list:
+def spread(items: Sequence, count: int) -> list:
     """``count`` of ``items`` at evenly spaced positions, the first and the last among them."""
     if count <= 0 or not items:
         return []
@@ -75,7 +75,7 @@ def guess(jobs: Sequence[Job], count: int) -> list[Job]:
     So that a study can run them on MuJoCo while its own runs go on (:func:`reference_runs`);
     those :func:`pick` does not choose after all cost only that time.
     """
-    return _spread(jobs, count)
+    return spread(jobs, count)
 
 
 def reference_runs(jobs: Sequence[Job]) -> dict[int, Outcome]:
@@ -118,7 +118,7 @@ def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[t
           and not o.metrics.get("stop_impacts", 0.0) > CHATTER_IMPACTS]
     chosen: dict[int, tuple[Job, str]] = {}
     if count > 0 and ok:
-        for j, _ in _spread(ok, count):
+        for j, _ in spread(ok, count):
             chosen.setdefault(j.index, (j, "spread"))
         for key, best in EXTREMES:
             valued = [(o.metrics[key], j) for j, o in ok

@@ -444,11 +444,7 @@ def vector(st: Setup, row: dict) -> np.ndarray:
 
 def _spread(rows: Sequence[dict], count: int) -> list[dict]:
     """Up to ``count`` rows spread evenly over the front by mass (lightest and heaviest in)."""
-    rows = sorted(rows, key=lambda r: (r["mass_kg"], r["evaluation"]))
-    if count <= 0 or not rows:
-        return []
-    picks = np.unique(np.linspace(0, len(rows) - 1, min(count, len(rows))).round().astype(int))
-    return [rows[i] for i in picks]
+    return verify.spread(sorted(rows, key=lambda r: (r["mass_kg"], r["evaluation"])), count)
 
 
 def _compared(st: Setup, front: Sequence[dict], count: int) -> list[dict]:

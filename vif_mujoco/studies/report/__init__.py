@@ -132,10 +132,9 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
                 verify.check_study, plan.jobs, outcomes, backend=backend, count=verify_count,
                 workers=workers, executor=executor, pool=pool,
                 also=[(_genset_job(plan), f"{genset.ENGINE} load acceptance")])
-            checking = Meanwhile(check) if pool is not None else None
+            checks_of = Meanwhile(check).result if pool is not None else check
             write_runs()
-            checks, findings = _write(out, plan, outcomes, checking.result if checking
-                                      else check, backend, start, by_size)
+            checks, findings = _write(out, plan, outcomes, checks_of, backend, start, by_size)
     except KeyboardInterrupt as exc:
         write_runs()
         raise journal.interrupted(exc, len(plan.jobs), out / "runs.csv") from None
