@@ -60,6 +60,17 @@ def _grows(res) -> bool:
     return swing(6.0, 8.0) > swing(1.0, 3.0)
 
 
+@pytest.mark.parametrize("name", ["genset-c220", "genset-light", "genset-4008tag2a"])
+def test_delay_margin_is_the_first_destabilising_delay(name):
+    # Cross-check of the doubling-then-bisection search against a scan of every extra delay.
+    p = preset_params(name)
+    s = control.summarize(p)
+    Ts = p.sample_period
+    margin = round(s.delay_margin_s / Ts)
+    stable = [control.spectral_radius(p, extra_delay=d) < 1.0 for d in range(margin + 2)]
+    assert all(stable[:margin + 1]) and not stable[margin + 1]
+
+
 def test_margins_bracket_the_simulated_edge():
     # Just either side of each margin the growth is slow: compare the oscillation's swing early
     # and late after a small load step instead of waiting for a divergence.

@@ -167,6 +167,31 @@ def test_meanwhile_gives_the_value_or_raises_the_error_in_the_caller():
         Meanwhile(lambda: 1 / 0).result()
 
 
+def test_a_stoppable_meanwhile_ends_at_its_next_step_when_its_block_is_left():
+    # A study that stops waits for its own thread's step at hand, not for all of its work.
+    import threading
+
+    from vif_mujoco.runs.parallel import Meanwhile
+
+    steps, started = [], threading.Event()
+
+    def work(stop):
+        for i in range(100):
+            if stop.is_set():
+                return "stopped"
+            steps.append(i)
+            started.set()
+            time.sleep(0.05)
+        return "all done"
+
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt), Meanwhile(work, stoppable=True):
+        started.wait(5)
+        raise KeyboardInterrupt
+    assert time.perf_counter() - t0 < 2.0 and 1 <= len(steps) < 100
+    assert Meanwhile(work, stoppable=True).result() == "all done"
+
+
 def test_a_thread_at_work_on_a_terminated_pool_stops_and_starts_no_worker():
     # The report checks its designs in a thread while it draws; a stop terminates the pool
     # under it. The thread's wait must end, and it must not start workers to run a task again.

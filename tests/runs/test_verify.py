@@ -63,12 +63,36 @@ def test_a_design_already_run_on_mujoco_is_compared_with_that_run():
     assert fresh.status == "ok" and fresh.omega_max_diff_rad_s > 0.0
 
 
+def test_early_reference_runs_the_guessed_and_the_also_designs_once_each(monkeypatch):
+    jobs, _ = _study([{"dev_max_pct": 1.0}] * 5)
+    ran = []
+
+    def record(chosen, stop=None):
+        ran.extend(j.index for j in chosen)
+        return {j.index: Outcome(j.index, "ok") for j in chosen}
+
+    monkeypatch.setattr(verify, "reference_runs", record)
+    with verify.early_reference(jobs, backend="compiled", count=2, pool=object(),
+                                also=[jobs[4], jobs[2]]) as reference:
+        assert set(reference()) == {0, 2, 4}
+    assert sorted(ran) == [0, 2, 4]
+
+
+def test_reference_runs_leave_out_those_not_started_once_told_to_stop():
+    import threading
+
+    stop = threading.Event()
+    stop.set()
+    jobs, _ = _study([{"dev_max_pct": 1.0}] * 3)
+    assert verify.reference_runs(jobs, stop) == {}
+
+
 def test_the_early_reference_is_only_a_head_start(monkeypatch):
     jobs, _ = _study([{"dev_max_pct": 1.0}] * 5)
     assert verify.early_reference(jobs, backend="compiled", count=2, pool=None)() is None
     assert verify.early_reference(jobs, backend="mujoco", count=2, pool=object())() is None
 
-    def broken(chosen):
+    def broken(chosen, stop=None):
         raise OSError("no MuJoCo here")
 
     monkeypatch.setattr(verify, "reference_runs", broken)

@@ -111,6 +111,17 @@ def test_report_refuses_a_directory_in_use_unless_told(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "runs.csv"]
 
 
+def test_the_design_grid_and_the_other_runs_split_the_plan():
+    # The other runs go first (their figures are drawn while the grid runs): together the two
+    # parts are every run once, and the grid holds the design kind only.
+    p = plan.build_plan(quick=True)
+    grid, first = p.part(grid=True), p.part(grid=False)
+    assert {t[0] for t in grid.tags} == {plan.GRID_KIND}
+    assert plan.GRID_KIND not in {t[0] for t in first.tags}
+    assert sorted(j.index for j in grid.jobs + first.jobs) == [j.index for j in p.jobs]
+    assert all(p.tags[j.index] == t for j, t in zip(first.jobs, first.tags, strict=True))
+
+
 def test_lost_runs_fail_the_report_but_keep_the_others(tmp_path, monkeypatch):
     from vif_mujoco.errors import LostRunsError
     from vif_mujoco.runs.runner import Outcome

@@ -20,6 +20,7 @@ from __future__ import annotations
 import collections
 import concurrent.futures
 import contextlib
+import functools
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -356,15 +357,33 @@ class Meanwhile:
     For work that mostly waits on a pool's workers (a study's check against MuJoCo) while
     this process does its own (the report's figures). A daemon thread: a caller that stops
     (Ctrl-C reaches the main thread only) terminates the pool, which ends the thread's wait
-    with an error no one reads, and does not wait for it.
+    with an error no one reads.
+
+    Work of its own (drawing, MuJoCo runs in this process) is ``stoppable``: ``fn`` is called
+    with an Event that :meth:`end` sets, and it polls that between its steps. A caller that
+    stops calls :meth:`end` (or leaves its ``with`` block), and so waits at most one step: a
+    thread still in matplotlib's or MuJoCo's C code as the interpreter exits can crash it.
     """
 
-    def __init__(self, fn: Callable[[], Any]):
+    def __init__(self, fn: Callable[..., Any], *, stoppable: bool = False):
         self._value: Any = None
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, args=(fn,), daemon=True,
+        self._stop = threading.Event()
+        work = functools.partial(fn, self._stop) if stoppable else fn
+        self._thread = threading.Thread(target=self._run, args=(work,), daemon=True,
                                         name="vif-mujoco meanwhile")
         self._thread.start()
+
+    def end(self) -> None:
+        """Ask ``fn`` to stop (if stoppable) and wait for it; its value or error is dropped."""
+        self._stop.set()
+        self._thread.join()
+
+    def __enter__(self) -> Meanwhile:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.end()
 
     def _run(self, fn: Callable[[], Any]) -> None:
         try:

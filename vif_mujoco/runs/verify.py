@@ -14,7 +14,8 @@ import concurrent.futures
 import functools
 import json
 import math
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -78,32 +79,73 @@ def guess(jobs: Sequence[Job], count: int) -> list[Job]:
     return spread(jobs, count)
 
 
-def reference_runs(jobs: Sequence[Job]) -> dict[int, Outcome]:
-    """The MuJoCo runs :func:`verify` compares with, in this process; by job index."""
-    outcomes = run_jobs(jobs, backend="mujoco", workers=1, with_metrics=False, progress=False)
-    return {o.index: o for o in outcomes}
+def reference_runs(jobs: Sequence[Job], stop: threading.Event | None = None
+                   ) -> dict[int, Outcome]:
+    """The MuJoCo runs :func:`verify` compares with, in this process; by job index.
 
-
-def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
-                    pool: WorkerPool | None) -> Callable[[], dict[int, Outcome] | None]:
-    """Start the MuJoCo runs of :func:`guess` now, in a thread of this process.
-
-    For a compiled study on a worker pool: this process has a core to spare while the workers
-    start and run. Returns what gives those runs once they are done (:func:`verify`'s
-    ``reference``): None for any other study, or if they failed (the check then runs its
-    designs itself).
+    One at a time: once ``stop`` is set, those not started are left out.
     """
-    if pool is None or backend != "compiled" or count <= 0:
-        return lambda: None
-    early = Meanwhile(functools.partial(reference_runs, guess(jobs, count)))
+    out: dict[int, Outcome] = {}
+    for job in jobs:
+        if stop is not None and stop.is_set():
+            break
+        (o,) = run_jobs([job], backend="mujoco", workers=1, with_metrics=False, progress=False)
+        out[o.index] = o
+    return out
 
-    def reference() -> dict[int, Outcome] | None:
+
+class EarlyReference:
+    """The MuJoCo runs :func:`early_reference` started: calling it waits for them.
+
+    Calling it gives them by job index (:func:`verify`'s ``reference``), or None if there are
+    none or they failed (the check then runs its designs itself); :meth:`end` (or leaving its
+    ``with`` block) stops them after the run at hand and waits (a study that stops).
+    """
+
+    def __init__(self, work: Meanwhile | None = None):
+        self._work = work
+
+    def __call__(self) -> dict[int, Outcome] | None:
+        """Wait for the runs; None if there are none or they failed."""
+        if self._work is None:
+            return None
         try:
-            return early.result()
+            return self._work.result()
         except Exception:  # noqa: BLE001 - only a head start: the check runs them itself
             return None
 
-    return reference
+    def end(self) -> None:
+        """Stop the runs not started, and wait for the one at hand."""
+        if self._work is not None:
+            self._work.end()
+
+    def __enter__(self) -> EarlyReference:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.end()
+
+
+def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
+                    pool: WorkerPool | None, also: Sequence[Job] = ()) -> EarlyReference:
+    """Start the MuJoCo runs of :func:`guess` (and of ``also``) now, in a thread of this process.
+
+    For a compiled study on a worker pool: this process has a core to spare while the workers
+    start and run, and the check at the end then waits only for the designs it could not
+    guess. Nothing is started for any other study.
+
+    Args:
+        jobs: the study's jobs.
+        backend: the backend the study runs on.
+        count: designs :func:`check_study` spreads over the study.
+        pool: the study's worker pool (None: no head start).
+        also: designs the check verifies whatever the outcomes (its ``also``).
+    """
+    if pool is None or backend != "compiled" or count <= 0:
+        return EarlyReference()
+    known = {j.index: j for j in (*guess(jobs, count), *also)}
+    return EarlyReference(Meanwhile(functools.partial(reference_runs, list(known.values())),
+                                    stoppable=True))
 
 
 def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[tuple[Job, str]]:

@@ -333,8 +333,9 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
 
     start = time.perf_counter()
     try:
-        with study_pool(workers, executor) as pool:
-            reference = verify.early_reference(runs, backend=backend, count=verify_count, pool=pool)
+        with (study_pool(workers, executor) as pool,
+              verify.early_reference(runs, backend=backend, count=verify_count,
+                                     pool=pool) as reference):
             with journal:
                 write_tables("running", 0.0)
                 run_jobs(todo, backend=backend, workers=workers, executor=executor,
@@ -344,8 +345,7 @@ def run_sweep(runs: Sequence[Job], out: str | Path, *, backend: str = "compiled"
             # tables) is stopped as cleanly as the runs, the table complete for what finished.
             checks = verify.check_study(runs, [journal.done[r.index] for r in runs],
                                         backend=backend, count=verify_count, workers=workers,
-                                        executor=executor, pool=pool,
-                                        reference=reference())
+                                        executor=executor, pool=pool, reference=reference())
         if checks:
             write_text(out / VERIFY, verify.summary_text(checks))
         lost = any(o.status == "lost" for o in journal.done.values())

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import json
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,7 +32,7 @@ from ...outputs import Staging, as_path, prepare_study_dir
 from ...runs import verify
 from ...runs.journal import Journal, identity
 from ...runs.parallel import Meanwhile
-from ...runs.plan import Runs
+from ...runs.plan import Plan, Runs
 from ...runs.runner import raise_if_lost, run_jobs, study_pool
 from ..design import evaluate
 from ..sweep import write_csv
@@ -110,31 +111,43 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
         idx = sorted(journal.done)
         write_csv(out / "runs.csv", [plan.jobs[i] for i in idx], [journal.done[i] for i in idx])
 
+    also = [(_genset_job(plan), f"{genset.ENGINE} load acceptance")]
+    run = functools.partial(_run_part, plan, journal, backend=backend, workers=workers,
+                            executor=executor, progress=progress)
     try:
-        # One pool for every run and their check: the runs whose series are plotted keep
-        # their Results, the others only metrics.
-        with study_pool(workers, executor) as pool:
+        # One pool for every run and their check. This process's own work alongside (MuJoCo
+        # runs for the check, figures) ends before the pool does, however the report ends.
+        with (study_pool(workers, executor) as pool,
+              verify.early_reference(plan.jobs, backend=backend, count=verify_count,
+                                     pool=pool, also=[j for j, _ in also]) as reference):
             with journal:
-                todo = [j for j in plan.jobs if j.index not in journal.done]
-                kept = frozenset(j.index for j, t in zip(plan.jobs, plan.tags, strict=True)
-                                 if t[0] in SERIES_KINDS)
-                run_jobs(todo, backend=backend, workers=workers, executor=executor,
-                         keep_results=kept, progress=progress, label="report",
-                         on_outcomes=journal.append, pool=pool)
-            outcomes = [journal.done[j.index] for j in plan.jobs]
-            if any(o.status == "lost" for o in outcomes):
-                write_runs()
-                raise_if_lost(outcomes, "report", out / "runs.csv")
+                # The runs outside the design grid first: their figures are drawn in this
+                # process while the workers run the grid.
+                first = plan.part(grid=False)
+                drawn = Meanwhile(functools.partial(_first_figures, plan, first,
+                                                    run(first, "report", pool)), stoppable=True)
+                with drawn:
+                    run(plan.part(grid=True), "report, design grid", pool)
+                    outcomes = [journal.done[j.index] for j in plan.jobs]
+                    if any(o.status == "lost" for o in outcomes):
+                        write_runs()
+                        raise_if_lost(outcomes, "report", out / "runs.csv")
+                    first_figures = drawn.result()
+
             # Every run is in the journal: a stop from here on (the check against MuJoCo, the
             # figures and text) keeps them as a stop during the runs does. The check runs on
-            # the pool's workers while this process writes runs.csv and draws the figures.
-            check = functools.partial(
-                verify.check_study, plan.jobs, outcomes, backend=backend, count=verify_count,
-                workers=workers, executor=executor, pool=pool,
-                also=[(_genset_job(plan), f"{genset.ENGINE} load acceptance")])
+            # the pool's workers while this process writes runs.csv, the last figure and the
+            # text.
+            def check() -> list:
+                return verify.check_study(plan.jobs, outcomes, backend=backend,
+                                          count=verify_count, workers=workers,
+                                          executor=executor, pool=pool, also=also,
+                                          reference=reference())
+
             checks_of = Meanwhile(check).result if pool is not None else check
             write_runs()
-            checks, findings = _write(out, plan, outcomes, checks_of, backend, start, by_size)
+            checks, findings = _write(out, plan, outcomes, first_figures, checks_of, backend,
+                                      start, by_size)
     except KeyboardInterrupt as exc:
         write_runs()
         raise journal.interrupted(exc, len(plan.jobs), out / "runs.csv") from None
@@ -150,30 +163,73 @@ def _genset_job(plan: ReportPlan):
     return plan.jobs[plan.tags.index((genset.KIND, "acceptance", "vif"))]
 
 
-def _write(out: Path, plan: ReportPlan, outcomes: list, checks_of: Callable[[], list],
-           backend: str, start: float, by_size: str = ""):
+def _run_part(plan: ReportPlan, journal: Journal, part: Plan, label: str, pool, **kw) -> list:
+    """Run the jobs of ``part`` not in the journal yet; return all of its outcomes, in order.
+
+    The runs whose series the report plots keep their Results, the others only metrics.
+    """
+    kept = frozenset(j.index for j, t in zip(plan.jobs, plan.tags, strict=True)
+                     if t[0] in SERIES_KINDS)
+    run_jobs([j for j in part.jobs if j.index not in journal.done], keep_results=kept,
+             label=label, on_outcomes=journal.append, pool=pool, **kw)
+    return [journal.done[j.index] for j in part.jobs]
+
+
+def _first_figures(plan: ReportPlan, first: Plan, outcomes: list, stop: threading.Event
+                   ) -> tuple[dict[str, str], genset.GensetStudy, list, plots.Drawn] | None:
+    """The figures of the runs outside the design grid, drawn into memory.
+
+    Args:
+        plan: the report's runs.
+        first: those outside the design grid (``plan.part(grid=False)``).
+        outcomes: their outcomes, in the order of ``first.jobs``.
+        stop: once set, no further figure is drawn (None is returned).
+
+    Returns:
+        ``(figures, g, jde, drawn)``: the figures' file names by key, the genset's study, the
+        J_DE study's rows, and the figures themselves (PNG bytes by file name).
+    """
+    runs = Runs(first, outcomes)
+    drawn = plots.Drawn()
+    jde = analysis.jde_study(runs, plan.j_de)
+    by_index = {j.index: o for j, o in zip(first.jobs, outcomes, strict=True)}
+    gd = plan.genset_design
+    exploration = evaluate(gd, [by_index[j.index] for j in gd.jobs])
+    g = genset.study(runs, exploration, profile_load=(
+        genset.profile_params(plan.load_profile).load if plan.load_profile else None))
+    makers = {"speed": functools.partial(plots.speed_by_engine, runs, drawn),
+              "claims": functools.partial(plots.parameter_effects, runs, plan, drawn),
+              "jde": functools.partial(plots.jde_study, jde, drawn),
+              **genset_plots.makers(runs, g, drawn)}
+    figures = {}
+    for key, make in makers.items():
+        if stop.is_set():
+            return None
+        figures[key] = make()
+    return figures, g, jde, drawn
+
+
+def _write(out: Path, plan: ReportPlan, outcomes: list, first_figures: tuple,
+           checks_of: Callable[[], list], backend: str, start: float, by_size: str = ""):
     """Write the report's text, figures and claims (all together), with the study's check.
 
-    ``checks_of()`` gives the check against MuJoCo (:func:`vif_mujoco.runs.verify.check_study`),
-    called once the figures are drawn (it may be running meanwhile).
+    ``first_figures`` is what :func:`_first_figures` drew; ``checks_of()`` gives the check
+    against MuJoCo (:func:`vif_mujoco.runs.verify.check_study`), called once the figures are
+    drawn (it may be running meanwhile).
 
     Returns:
         ``(checks, findings)``.
     """
     runs = Runs(plan, outcomes)
+    first, g, jde, drawn = first_figures
     with Staging(out) as st:
-        figures = {"speed": plots.speed_by_engine(runs, st),
-                   "claims": plots.parameter_effects(runs, plan, st)}
-        jde = analysis.jde_study(runs, plan.j_de)
-        figures["jde"] = plots.jde_study(jde, st)
+        drawn.stage(st)
         space = analysis.design_space(runs, plan)
-        figures["design"] = plots.design_space(space, st)
+        # In the order the report has always listed them.
+        figures = {**{k: first[k] for k in ("speed", "claims", "jde")},
+                   "design": plots.design_space(space, st),
+                   **{k: v for k, v in first.items() if k not in ("speed", "claims", "jde")}}
         claims = paper_claims(runs, plan)
-        gd = plan.genset_design
-        exploration = evaluate(gd, [outcomes[j.index] for j in gd.jobs])
-        g = genset.study(runs, exploration, profile_load=(
-            genset.profile_params(plan.load_profile).load if plan.load_profile else None))
-        figures.update(genset_plots.all_figures(runs, g, st))
         checks = checks_of()
         if checks:
             st.write_text("verify.json", verify.summary_text(checks))

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 import numpy as np
 
 from ...analysis.cyclic import CYCLE_ANGLE_RAD
@@ -146,11 +149,19 @@ def profile(runs: Runs, st: Staging) -> str:
     return save(fig, st, "report_genset_profile.png")
 
 
-def all_figures(runs: Runs, g: GensetStudy, st: Staging) -> dict[str, str]:
-    """Every genset figure, by the key the text refers to."""
-    out = {"genset_acceptance": acceptance(runs, st), "genset_irregularity": irregularity(runs, st),
-           "genset_startup": startup(runs, st), "genset_campbell": campbell(g, st),
-           "genset_maps": maps(g, st), "genset_pareto": pareto(g, st)}
+def makers(runs: Runs, g: GensetStudy, st) -> dict[str, Callable[[], str]]:
+    """Each genset figure's maker, by the key the text refers to (each returns its file name)."""
+    out = {"genset_acceptance": functools.partial(acceptance, runs, st),
+           "genset_irregularity": functools.partial(irregularity, runs, st),
+           "genset_startup": functools.partial(startup, runs, st),
+           "genset_campbell": functools.partial(campbell, g, st),
+           "genset_maps": functools.partial(maps, g, st),
+           "genset_pareto": functools.partial(pareto, g, st)}
     if g.profile_load is not None:
-        out["genset_profile"] = profile(runs, st)
+        out["genset_profile"] = functools.partial(profile, runs, st)
     return out
+
+
+def all_figures(runs: Runs, g: GensetStudy, st) -> dict[str, str]:
+    """Every genset figure, by the key the text refers to."""
+    return {key: make() for key, make in makers(runs, g, st).items()}

@@ -32,6 +32,9 @@ QUICK_S = 6.0  # --quick: 0-3 s no load, 3-6 s the first 280 N m step
 # Recorded every 2 ms: the light engines' governor mode near 11 Hz has ~40 samples a cycle,
 # so dips and rises are not missed between samples (the default 10 ms gives ~9).
 RECORD_PERIOD_S = 0.002
+# The design grid's kind: nearly all of the report's runs. The others run first, and their
+# figures are drawn while the grid runs (ReportPlan.part).
+GRID_KIND = "design"
 # Kinds of run whose time series the report plots or reads; the others keep only metrics.
 SERIES_KINDS = ("fig9", "C_F", "C_F_genset", "k_s", "R_sfrtn", genset.KIND, genset.PROFILE_KIND)
 
@@ -72,6 +75,12 @@ class ReportPlan(Plan):
     design_kappa: tuple[float, ...]
     genset_design: ExplorationPlan | None = None
     load_profile: str | None = None
+
+    def part(self, *, grid: bool) -> Plan:
+        """The design grid's runs (``grid``) or all the others, with their tags, in order."""
+        keep = [(j, t) for j, t in zip(self.jobs, self.tags, strict=True)
+                if (t[0] == GRID_KIND) == grid]
+        return Plan([j for j, _ in keep], [t for _, t in keep])
 
 
 def _values(**kw) -> tuple[tuple[str, Any], ...]:
@@ -141,9 +150,9 @@ def build_plan(quick: bool = False, load_profile: str | Path | None = None) -> R
     for J in design_j_de:
         for s in design_mass:
             # The FIF's sliders are fixed: its springs do nothing, one FIF per (J_DE, mass).
-            add(("design", J, s, "fif"), "genset", "fif", scaled(J, s))
+            add((GRID_KIND, J, s, "fif"), "genset", "fif", scaled(J, s))
             for kappa in design_kappa:
-                add(("design", J, s, kappa, "vif"), "genset", "vif", scaled(J, s, kappa))
+                add((GRID_KIND, J, s, kappa, "vif"), "genset", "vif", scaled(J, s, kappa))
     g_design = genset.add_runs(jobs, tags, quick=quick, load_profile=load_profile)
     validated.add_runs(jobs, tags, quick=quick)
     return ReportPlan(jobs, tags, quick, c_f, k_s, r_sfrtn, j_de, design_j_de, design_mass,

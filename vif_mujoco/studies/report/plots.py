@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 
@@ -30,14 +31,32 @@ def axes_grid(w: float = 6.4, h: float = 4.0, n: int = 1, ncols: int = 1):
     return fig, axes
 
 
-def save(fig: Figure, out: Path | Staging, name: str, *, tight: bool = True) -> str:
-    """Write ``fig`` as ``name`` (PNG) into a directory or a staging area; return ``name``.
+class Drawn(dict):
+    """Figures drawn into memory, PNG bytes by file name, staged once the report is written.
+
+    For the figures drawn in a thread while the rest of the report's runs go on: a report
+    stopped meanwhile leaves no file of them.
+    """
+
+    def stage(self, st: Staging) -> None:
+        """Write every figure into the staging area ``st``."""
+        for name, png in self.items():
+            st.path(name).write_bytes(png)
+
+
+def save(fig: Figure, out: Path | Staging | Drawn, name: str, *, tight: bool = True) -> str:
+    """Write ``fig`` as ``name`` (PNG) into a directory, a staging area or memory; return ``name``.
 
     ``tight``: lay it out first (not for a figure its maker laid out already).
     """
     if tight:
         fig.tight_layout()
-    fig.savefig(out.path(name) if isinstance(out, Staging) else out / name, format="png")
+    if isinstance(out, Drawn):
+        png = io.BytesIO()
+        fig.savefig(png, format="png")
+        out[name] = png.getvalue()
+    else:
+        fig.savefig(out.path(name) if isinstance(out, Staging) else out / name, format="png")
     return name
 
 
