@@ -67,15 +67,42 @@ def test_early_reference_runs_the_guessed_and_the_also_designs_once_each(monkeyp
     jobs, _ = _study([{"dev_max_pct": 1.0}] * 5)
     ran = []
 
-    def record(chosen, stop=None):
+    def record(chosen, stop, into):
         ran.extend(j.index for j in chosen)
-        return {j.index: Outcome(j.index, "ok") for j in chosen}
+        into.update({j.index: Outcome(j.index, "ok") for j in chosen})
+        return into
 
     monkeypatch.setattr(verify, "reference_runs", record)
     with verify.early_reference(jobs, backend="compiled", count=2, pool=object(),
                                 also=[jobs[4], jobs[2]]) as reference:
+        reference.end()
         assert set(reference()) == {0, 2, 4}
-    assert sorted(ran) == [0, 2, 4]
+    assert ran == [4, 2, 0]  # those verified whatever the outcomes first
+
+
+def test_the_check_takes_the_early_runs_done_and_starts_no_more(monkeypatch):
+    # A head start, never a wait: the check takes what is done; no further early run starts.
+    import threading
+    import time
+
+    jobs, _ = _study([{"dev_max_pct": 1.0}] * 3)
+    release, ran = threading.Event(), []
+
+    def run_jobs(chosen, **_kw):
+        ran.append(chosen[0].index)
+        if chosen[0].index == 1:
+            release.wait(10)
+        return [Outcome(chosen[0].index, "ok")]
+
+    monkeypatch.setattr(verify, "run_jobs", run_jobs)
+    with verify.EarlyReference(jobs) as early:
+        deadline = time.monotonic() + 10
+        while len(ran) < 2 and time.monotonic() < deadline:  # run 0 done, run 1 under way
+            time.sleep(0.01)
+        assert set(early()) == {0}
+        release.set()
+    assert ran == [0, 1]
+    assert verify.EarlyReference(())() is None
 
 
 def test_reference_runs_leave_out_those_not_started_once_told_to_stop():
@@ -92,7 +119,7 @@ def test_the_early_reference_is_only_a_head_start(monkeypatch):
     assert verify.early_reference(jobs, backend="compiled", count=2, pool=None)() is None
     assert verify.early_reference(jobs, backend="mujoco", count=2, pool=object())() is None
 
-    def broken(chosen, stop=None):
+    def broken(*args):
         raise OSError("no MuJoCo here")
 
     monkeypatch.setattr(verify, "reference_runs", broken)

@@ -79,13 +79,14 @@ def guess(jobs: Sequence[Job], count: int) -> list[Job]:
     return spread(jobs, count)
 
 
-def reference_runs(jobs: Sequence[Job], stop: threading.Event | None = None
-                   ) -> dict[int, Outcome]:
+def reference_runs(jobs: Sequence[Job], stop: threading.Event | None = None,
+                   into: dict[int, Outcome] | None = None) -> dict[int, Outcome]:
     """The MuJoCo runs :func:`verify` compares with, in this process; by job index.
 
-    One at a time: once ``stop`` is set, those not started are left out.
+    One at a time, each put into ``into`` (if given) as it ends; once ``stop`` is set, those
+    not started are left out.
     """
-    out: dict[int, Outcome] = {}
+    out: dict[int, Outcome] = {} if into is None else into
     for job in jobs:
         if stop is not None and stop.is_set():
             break
@@ -95,27 +96,31 @@ def reference_runs(jobs: Sequence[Job], stop: threading.Event | None = None
 
 
 class EarlyReference:
-    """The MuJoCo runs :func:`early_reference` started: calling it waits for them.
+    """MuJoCo runs started before a study's check needs them (:func:`early_reference`).
 
-    Calling it gives them by job index (:func:`verify`'s ``reference``), or None if there are
-    none or they failed (the check then runs its designs itself); :meth:`end` (or leaving its
-    ``with`` block) stops them after the run at hand and waits (a study that stops).
+    A head start, never a wait: calling it gives the runs finished by then, by job index
+    (:func:`verify`'s ``reference``; None if none), and no further one starts; the check runs
+    the others itself, on the study's workers. :meth:`end` (or leaving its ``with`` block)
+    waits for the run under way (a study that ends or stops).
+
+    Args:
+        jobs: the designs to run, in order.
     """
 
-    def __init__(self, work: Meanwhile | None = None):
-        self._work = work
+    def __init__(self, jobs: Sequence[Job] = ()):
+        self._done: dict[int, Outcome] = {}
+        self._stop = threading.Event()
+        self._work = (Meanwhile(functools.partial(reference_runs, list(jobs), self._stop,
+                                                  self._done)) if jobs else None)
 
     def __call__(self) -> dict[int, Outcome] | None:
-        """Wait for the runs; None if there are none or they failed."""
-        if self._work is None:
-            return None
-        try:
-            return self._work.result()
-        except Exception:  # noqa: BLE001 - only a head start: the check runs them itself
-            return None
+        """The runs finished by now (None if none); no run starts after this call."""
+        self._stop.set()
+        return dict(self._done) or None  # a copy made under the GIL: the thread may add one
 
     def end(self) -> None:
-        """Stop the runs not started, and wait for the one at hand."""
+        """Start no further run, and wait for the one under way."""
+        self._stop.set()
         if self._work is not None:
             self._work.end()
 
@@ -128,11 +133,12 @@ class EarlyReference:
 
 def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
                     pool: WorkerPool | None, also: Sequence[Job] = ()) -> EarlyReference:
-    """Start the MuJoCo runs of :func:`guess` (and of ``also``) now, in a thread of this process.
+    """Start the MuJoCo runs of ``also`` and of :func:`guess` now, in a thread of this process.
 
     For a compiled study on a worker pool: this process has a core to spare while the workers
-    start and run, and the check at the end then waits only for the designs it could not
-    guess. Nothing is started for any other study.
+    start and run, and the check at the end then runs on the workers only the designs not
+    done by then. Nothing is started for any other study. ``also`` runs first: the check
+    verifies those designs whatever the outcomes.
 
     Args:
         jobs: the study's jobs.
@@ -143,9 +149,8 @@ def early_reference(jobs: Sequence[Job], *, backend: str, count: int,
     """
     if pool is None or backend != "compiled" or count <= 0:
         return EarlyReference()
-    known = {j.index: j for j in (*guess(jobs, count), *also)}
-    return EarlyReference(Meanwhile(functools.partial(reference_runs, list(known.values())),
-                                    stoppable=True))
+    known = {j.index: j for j in (*also, *guess(jobs, count))}
+    return EarlyReference(list(known.values()))
 
 
 def pick(jobs: Sequence[Job], outcomes: Sequence[Outcome], count: int) -> list[tuple[Job, str]]:

@@ -116,7 +116,7 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
                             executor=executor, progress=progress)
     try:
         # One pool for every run and their check. This process's own work alongside (MuJoCo
-        # runs for the check, figures) ends before the pool does, however the report ends.
+        # runs for the check, then figures) ends before the pool does, however the report ends.
         with (study_pool(workers, executor) as pool,
               verify.early_reference(plan.jobs, backend=backend, count=verify_count,
                                      pool=pool, also=[j for j, _ in also]) as reference):
@@ -125,26 +125,24 @@ def make_report(out: str | Path, *, quick: bool = False, backend: str = "compile
                 # process while the workers run the grid.
                 first = plan.part(grid=False)
                 drawn = Meanwhile(functools.partial(_first_figures, plan, first,
-                                                    run(first, "report", pool)), stoppable=True)
+                                                    run(first, "report", pool), reference.end),
+                                  stoppable=True)
                 with drawn:
                     run(plan.part(grid=True), "report, design grid", pool)
                     outcomes = [journal.done[j.index] for j in plan.jobs]
                     if any(o.status == "lost" for o in outcomes):
                         write_runs()
                         raise_if_lost(outcomes, "report", out / "runs.csv")
+                    # Every run is in the journal: a stop from here on (the check against
+                    # MuJoCo, the figures and text) keeps them as a stop during the runs does.
+                    # The check runs on the pool's workers while this process finishes the
+                    # figures and writes runs.csv and the text.
+                    check = functools.partial(
+                        verify.check_study, plan.jobs, outcomes, backend=backend,
+                        count=verify_count, workers=workers, executor=executor, pool=pool,
+                        also=also, reference=reference())
+                    checks_of = Meanwhile(check).result if pool is not None else check
                     first_figures = drawn.result()
-
-            # Every run is in the journal: a stop from here on (the check against MuJoCo, the
-            # figures and text) keeps them as a stop during the runs does. The check runs on
-            # the pool's workers while this process writes runs.csv, the last figure and the
-            # text.
-            def check() -> list:
-                return verify.check_study(plan.jobs, outcomes, backend=backend,
-                                          count=verify_count, workers=workers,
-                                          executor=executor, pool=pool, also=also,
-                                          reference=reference())
-
-            checks_of = Meanwhile(check).result if pool is not None else check
             write_runs()
             checks, findings = _write(out, plan, outcomes, first_figures, checks_of, backend,
                                       start, by_size)
@@ -175,7 +173,8 @@ def _run_part(plan: ReportPlan, journal: Journal, part: Plan, label: str, pool, 
     return [journal.done[j.index] for j in part.jobs]
 
 
-def _first_figures(plan: ReportPlan, first: Plan, outcomes: list, stop: threading.Event
+def _first_figures(plan: ReportPlan, first: Plan, outcomes: list, after: Callable[[], None],
+                   stop: threading.Event
                    ) -> tuple[dict[str, str], genset.GensetStudy, list, plots.Drawn] | None:
     """The figures of the runs outside the design grid, drawn into memory.
 
@@ -183,12 +182,16 @@ def _first_figures(plan: ReportPlan, first: Plan, outcomes: list, stop: threadin
         plan: the report's runs.
         first: those outside the design grid (``plan.part(grid=False)``).
         outcomes: their outcomes, in the order of ``first.jobs``.
+        after: called first: ends the check's head start on MuJoCo (its run under way), so
+            that one thread of this process at a time runs Python (two of them, each holding
+            the interpreter's lock in turn, both ran several times slower).
         stop: once set, no further figure is drawn (None is returned).
 
     Returns:
         ``(figures, g, jde, drawn)``: the figures' file names by key, the genset's study, the
         J_DE study's rows, and the figures themselves (PNG bytes by file name).
     """
+    after()
     runs = Runs(first, outcomes)
     drawn = plots.Drawn()
     jde = analysis.jde_study(runs, plan.j_de)
