@@ -354,10 +354,10 @@ class WorkerPool:
 class Meanwhile:
     """``fn()`` in a thread of this process while the caller goes on; :meth:`result` waits.
 
-    For work that mostly waits on a pool's workers (a study's check against MuJoCo) while
-    this process does its own (the report's figures). A daemon thread: a caller that stops
-    (Ctrl-C reaches the main thread only) terminates the pool, which ends the thread's wait
-    with an error no one reads.
+    For work alongside the caller's: a study's check against MuJoCo, which mostly waits on the
+    pool's workers, or this process's own (MuJoCo runs for the check, the report's figures).
+    A daemon thread: a caller that stops (Ctrl-C reaches the main thread only) terminates the
+    pool, which ends a wait on it with an error no one reads.
 
     Work of its own (drawing, MuJoCo runs in this process) is ``stoppable``: ``fn`` is called
     with an Event that :meth:`end` sets, and it polls that between its steps. A caller that

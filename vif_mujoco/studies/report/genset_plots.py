@@ -161,7 +161,3 @@ def makers(runs: Runs, g: GensetStudy, st) -> dict[str, Callable[[], str]]:
         out["genset_profile"] = functools.partial(profile, runs, st)
     return out
 
-
-def all_figures(runs: Runs, g: GensetStudy, st) -> dict[str, str]:
-    """Every genset figure, by the key the text refers to."""
-    return {key: make() for key, make in makers(runs, g, st).items()}
