@@ -292,7 +292,9 @@ class WorkerPool:
                 else:
                     continue
                 task_id = w.task
-                del self._running[task_id]
+                if self._running.pop(task_id, None) is None:
+                    # Terminated from another thread between the wait and here.
+                    raise RuntimeError("the worker pool is closed")
                 w.task = None
                 if reply is not None:
                     self._dispatch()
