@@ -376,9 +376,13 @@ class Meanwhile:
                                         name="vif-mujoco meanwhile")
         self._thread.start()
 
+    def stop(self) -> None:
+        """Ask ``fn`` to stop at its next step (if stoppable), without waiting for it."""
+        self._stop.set()
+
     def end(self) -> None:
         """Ask ``fn`` to stop (if stoppable) and wait for it; its value or error is dropped."""
-        self._stop.set()
+        self.stop()
         self._thread.join()
 
     def __enter__(self) -> Meanwhile:

@@ -109,18 +109,17 @@ class EarlyReference:
 
     def __init__(self, jobs: Sequence[Job] = ()):
         self._done: dict[int, Outcome] = {}
-        self._stop = threading.Event()
-        self._work = (Meanwhile(functools.partial(reference_runs, list(jobs), self._stop,
-                                                  self._done)) if jobs else None)
+        self._work = (Meanwhile(functools.partial(reference_runs, list(jobs), into=self._done),
+                                stoppable=True) if jobs else None)
 
     def __call__(self) -> dict[int, Outcome] | None:
         """The runs finished by now (None if none); no run starts after this call."""
-        self._stop.set()
+        if self._work is not None:
+            self._work.stop()
         return dict(self._done) or None  # a copy made under the GIL: the thread may add one
 
     def end(self) -> None:
         """Start no further run, and wait for the one under way."""
-        self._stop.set()
         if self._work is not None:
             self._work.end()
 

@@ -228,10 +228,7 @@ def _write(out: Path, plan: ReportPlan, outcomes: list, first_figures: tuple,
     with Staging(out) as st:
         drawn.stage(st)
         space = analysis.design_space(runs, plan)
-        # In the order the report has always listed them.
-        figures = {**{k: first[k] for k in ("speed", "claims", "jde")},
-                   "design": plots.design_space(space, st),
-                   **{k: v for k, v in first.items() if k not in ("speed", "claims", "jde")}}
+        figures = {**first, "design": plots.design_space(space, st)}
         claims = paper_claims(runs, plan)
         checks = checks_of()
         if checks:

@@ -160,4 +160,3 @@ def makers(runs: Runs, g: GensetStudy, st) -> dict[str, Callable[[], str]]:
     if g.profile_load is not None:
         out["genset_profile"] = functools.partial(profile, runs, st)
     return out
-
