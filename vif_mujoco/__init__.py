@@ -60,26 +60,32 @@ if _started_as_command():
 if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY"):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from .backends import simulate  # noqa: E402
-from .backends.results import Result  # noqa: E402
 from .errors import ParamError, SimulationError, VerificationError, VifError  # noqa: E402
-from .model.params import Params, load_toml  # noqa: E402
-from .model.presets import engine_presets, preset_params  # noqa: E402
 
 __all__ = ["Params", "ParamError", "Result", "SimulationError", "VerificationError", "VifError",
            "build_model", "ensure_ffmpeg",
            "engine_presets", "load_toml", "preset_params", "read_video", "simulate"]
 __version__ = "0.1.0"
 
+#: The public names imported on first use, by module: importing the package stays cheap, so
+#: that the command line starts its workers' forkserver before numpy's and MuJoCo's imports.
+_LAZY = {"simulate": "backends", "Result": "backends.results", "Params": "model.params",
+         "load_toml": "model.params", "engine_presets": "model.presets",
+         "preset_params": "model.presets", "build_model": "backends.mjcf",
+         # mediapy with an ffmpeg (a fresh venv has none)
+         "ensure_ffmpeg": "media.render_options", "read_video": "media.render_options"}
+
 
 def __getattr__(name: str):
-    """``build_model``, ``ensure_ffmpeg``, ``read_video``: imported on first use, not at import."""
-    if name == "build_model":
-        from .backends.mjcf import build_model
+    """The public names of :data:`_LAZY`, imported on first use, not at import."""
+    if name in _LAZY:
+        import importlib
 
-        return build_model
-    if name in ("ensure_ffmpeg", "read_video"):  # mediapy with an ffmpeg (a fresh venv has none)
-        from .media import render_options
-
-        return getattr(render_options, name)
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value  # found directly from now on
+        return value
     raise AttributeError(f"module 'vif_mujoco' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -105,6 +105,30 @@ def test_a_command_parses_as_in_the_full_parser_and_the_help_lists_every_command
     assert ([c.help for c in sub._choices_actions] == [c.help for c in full._choices_actions])
 
 
+def test_the_commands_that_start_their_workers_early_are_those_on_a_process_pool():
+    from vif_mujoco.cli import POOL_COMMANDS, build_parser, start_workers_early
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    on_a_pool = {name for name, sp in sub.choices.items()
+                 if any("--executor" in a.option_strings for a in sp._actions)}
+    assert set(POOL_COMMANDS) == on_a_pool
+    # Where the options may choose another pool (or none), the parsed arguments decide.
+    for argv in (["simulate"], ["sweep", "--workers", "1"], ["sweep", "--executor=dask"],
+                 ["report", "--help"]):
+        assert not start_workers_early(argv)
+
+
+def test_the_command_line_reaches_its_early_start_before_numpy_and_mujoco():
+    # start_workers_early is only early if importing the command line (and the package root)
+    # is cheap: the public names are imported on first use.
+    code = ("import sys\nimport vif_mujoco.cli\n"
+            "print(sorted(m for m in ('numpy', 'mujoco', 'numba') if m in sys.modules))\n"
+            "from vif_mujoco import Params\nprint(Params.__module__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["[]", "vif_mujoco.model.params"]
+
+
 def test_a_command_does_not_import_the_studies_of_the_others():
     # optimize's and family's options come from their study (matplotlib, SciPy, pymoo): a
     # sweep's start must not pay for them.

@@ -180,6 +180,23 @@ def test_a_killed_worker_costs_only_its_runs_which_are_run_again(tmp_path, refer
     assert (out / "sweep.csv").read_bytes() == reference
 
 
+@pytest.mark.parametrize("bad", [["--param", "springs.nope=1:2:2"], ["--nope"]],
+                         ids=["a parameter", "an option"])
+def test_bad_input_leaves_no_process_behind_though_the_forkserver_started_early(tmp_path, bad):
+    # A study on the default pool starts its forkserver before reading its arguments: one it
+    # then refuses (exit 2) must end it too, not leave it to finish its imports.
+    from vif_mujoco.runs.parallel import default_workers
+
+    if default_workers() <= 1:
+        pytest.skip("one core: no pool, no early start")
+    proc = _start(tmp_path, "sweep", *bad, "--out", "s")
+    proc.wait(timeout=PATIENCE_S)
+    left = _session(proc.pid)  # at once: a forkserver left to itself is still importing
+    _, err = proc.communicate(timeout=PATIENCE_S)
+    assert proc.returncode == 2 and "nope" in err, err
+    assert left == {}
+
+
 def test_ctrl_c_during_simulate_writes_nothing(tmp_path):
     out = tmp_path / "run"
     proc = _start(tmp_path, "simulate", "--backend", "ode", "--set", "sim.duration=60",

@@ -100,13 +100,20 @@ def test_workers_exit_when_their_parent_is_killed(tmp_path):
 
 
 def test_a_worker_forked_after_the_preload_runs_the_compiled_kernel(tmp_path):
-    # The forkserver imports parallel.PRELOAD, then forks every worker: what it loads must
-    # leave the process safe to fork (no thread started), and the child must run the kernel.
+    # The forkserver imports parallel.PRELOAD and this package's preload, then forks every
+    # worker: what they load must leave the process safe to fork (no thread started, numba's
+    # included), and the child must run the kernel.
     script = textwrap.dedent("""
-        import importlib, os, threading
+        import importlib, json, os, threading
+        import vif_mujoco
+        os.environ["VIF_MUJOCO_FORKSERVER"] = json.dumps({
+            "package": os.path.realpath(vif_mujoco.__file__), "environment": {}})
+        importlib.import_module("vif_mujoco.runs.preload")  # as the forkserver: first of ours
         from vif_mujoco.runs.parallel import PRELOAD
         for name in PRELOAD[1:]:
             importlib.import_module(name)
+        import sys
+        assert "vif_mujoco.backends.compiled" in sys.modules  # the preload did its work
         assert threading.active_count() == 1
         pid = os.fork()
         if pid == 0:
@@ -121,6 +128,42 @@ def test_a_worker_forked_after_the_preload_runs_the_compiled_kernel(tmp_path):
     proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
                           text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_the_package_preload_forgets_another_copy_of_the_package_and_restores_the_environment(
+        tmp_path):
+    # The forkserver's path might find another copy than the caller's: the preload must then
+    # leave nothing of it for the workers (and say so with an ImportError, which the
+    # forkserver ignores), and give the caller's environment back either way.
+    script = textwrap.dedent("""
+        import json, os, sys
+        os.environ["VIF_MUJOCO_FORKSERVER"] = json.dumps({
+            "package": "/elsewhere/vif_mujoco/__init__.py",
+            "environment": {"PYTHONSAFEPATH": None, "VIF_TEST_RESTORED": "yes"}})
+        os.environ["PYTHONSAFEPATH"] = "1"
+        try:
+            import vif_mujoco.runs.preload
+        except ImportError as exc:
+            print("ImportError", "/elsewhere" in str(exc))
+        print([m for m in sys.modules if m.startswith("vif_mujoco")],
+              "VIF_MUJOCO_FORKSERVER" in os.environ, "PYTHONSAFEPATH" in os.environ,
+              os.environ.get("VIF_TEST_RESTORED"))
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.stdout.split("\n")[:2] == ["ImportError True", "[] False False yes"], proc.stderr
+
+
+def test_importing_the_package_preload_elsewhere_does_nothing(tmp_path):
+    script = textwrap.dedent("""
+        import os, sys
+        before = dict(os.environ)
+        import vif_mujoco.runs.preload
+        print(dict(os.environ) == before, "vif_mujoco.backends.compiled" in sys.modules)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.stdout.split() == ["True", "False"], proc.stderr
 
 
 def test_workers_run_the_callers_package_not_one_in_the_working_directory(tmp_path):
@@ -156,7 +199,38 @@ def test_pools_start_their_workers_from_a_forkserver_that_preloads():
         pytest.skip("no forkserver on this platform")
     from multiprocessing import forkserver
 
+    # This package's preload only while a start of ours is under way (see start_forkserver).
     assert list(parallel.PRELOAD) == forkserver._forkserver._preload_modules
+
+
+def test_workers_start_with_the_package_loaded_and_the_callers_environment():
+    import os
+
+    from vif_mujoco.runs import parallel
+
+    if parallel.mp_context().get_start_method() != "forkserver":
+        pytest.skip("no forkserver on this platform")
+    parallel.stop_forkserver()  # a forkserver of this test's own start
+    with parallel.WorkerPool(1) as pool:
+        pool.submit(_loaded_and_environment)
+        end = pool.next_end()
+    assert end.status == "done", end.value
+    loaded, environment = end.value
+    assert loaded == {"vif_mujoco.runs.runner": True, "vif_mujoco.backends.compiled": True}
+    keys = _STARTED_WITH
+    assert environment == {k: os.environ.get(k) for k in keys}
+
+
+#: What the forkserver is started with (and restores for its workers).
+_STARTED_WITH = ("PYTHONPATH", "PYTHONSAFEPATH", "VIF_MUJOCO_FORKSERVER")
+
+
+def _loaded_and_environment():
+    """In a worker: which modules the forkserver had loaded, and the worker's environment."""
+    import os
+
+    names = ("vif_mujoco.runs.runner", "vif_mujoco.backends.compiled")
+    return {n: n in sys.modules for n in names}, {k: os.environ.get(k) for k in _STARTED_WITH}
 
 
 def test_meanwhile_gives_the_value_or_raises_the_error_in_the_caller():

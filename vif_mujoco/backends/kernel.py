@@ -127,6 +127,19 @@ def cached(spec: KernelSpec, tier: str) -> bool:
     return folder is not None and _marker(folder, tier).exists()
 
 
+def ready_compiler() -> None:
+    """Set numba's compiler up (its typing and target contexts) for this process.
+
+    What loading or compiling a kernel does first, about 0.2 s; the workers' forkserver does
+    it once for all of them (:mod:`vif_mujoco.runs.preload`). It starts no thread (numba's
+    threads start with a parallel kernel's load), so a process forked afterwards is safe.
+    """
+    from numba.core.registry import cpu_target
+
+    cpu_target.target_context.refresh()
+    cpu_target.typing_context.refresh()
+
+
 def status(spec: KernelSpec) -> tuple[str, float, Path | None]:
     """What the next process's first compiled run does: ``(action, seconds, cache folder)``.
 

@@ -29,6 +29,15 @@ COMMANDS = ("simulate", "params", "fig9", "render", "view", "figures", "sweep", 
             "optimize", "family", "calibrate", "report")
 
 
+#: Subcommands that run their study on this machine's process pool unless told otherwise
+#: (``--executor``, ``--workers``): where neither is given, :func:`main` starts the workers'
+#: forkserver before the command's own imports (:func:`start_workers_early`).
+POOL_COMMANDS = ("sweep", "explore", "optimize", "family", "report")
+#: Options after which the pool, or whether there is one, is only known from the parsed
+#: arguments (:func:`vif_mujoco.cli.options.start_workers` decides then).
+_POOL_OPTIONS = ("--executor", "--workers", "--help", "-h")
+
+
 #: Longest error line printed. A library message shows a value in full only up to
 #: :data:`vif_mujoco.outputs.SHOWN_CHARS`; this is the last guard.
 MAX_MESSAGE_CHARS = 2000
@@ -74,6 +83,28 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         else:
             sub.add_parser(name, help=module.SUMMARY)
     return parser
+
+
+def start_workers_early(argv: list[str]) -> bool:
+    """Start the workers' forkserver now if ``argv`` runs a study on this machine's pool.
+
+    The forkserver's imports (about 1.2 s of one core) then overlap the command's own (numpy,
+    MuJoCo, the study: about 0.5 s), and the workers are ready that much sooner. Only for the
+    default pool (:data:`POOL_COMMANDS` given none of ``--executor``, ``--workers``, ``--help``,
+    on more than one core); in any other case the parsed arguments decide
+    (:func:`vif_mujoco.cli.options.start_workers`). A command that then stops on bad input, or
+    is interrupted, ends the forkserver with it.
+
+    Returns:
+        Whether it started.
+    """
+    from ..runs.parallel import default_workers, start_forkserver
+
+    if (_command(argv) not in POOL_COMMANDS or default_workers() <= 1
+            or any(a.split("=")[0] in _POOL_OPTIONS for a in argv)):
+        return False
+    start_forkserver()
+    return True
 
 
 def _command(argv: list[str]) -> str | None:
@@ -163,20 +194,32 @@ def wrapped_interrupt(exc: BaseException) -> Interrupted | None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     from ..outputs import published_count
+    from ..runs.parallel import stop_forkserver
     from .options import start_workers
 
     since = published_count()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    early = False
     try:
         with stop_signals_raise():
-            argv = sys.argv[1:] if argv is None else list(argv)
-            args = build_parser(_command(argv)).parse_args(argv)
+            early = start_workers_early(argv)
+            try:
+                args = build_parser(_command(argv)).parse_args(argv)
+            except SystemExit:  # bad options (exit 2): the forkserver is not needed
+                if early:
+                    stop_forkserver()
+                raise
             start_workers(args)
             return int(args.func(args) or 0)
     except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C outside the main thread
+        if early:  # stopped before its pool existed, say: leave no forkserver importing
+            stop_forkserver()
         stop = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
         print(_interrupted(stop, since), file=sys.stderr, flush=True)
         return stop.exit_status
     except ParamError as exc:
+        if early:  # bad input, found before any work: nothing of the study is left running
+            stop_forkserver()
         _error(str(exc))
         return 2
     except SimulationError as exc:

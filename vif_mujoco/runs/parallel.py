@@ -53,11 +53,11 @@ def default_workers() -> int:
 #: What the forkserver imports before it forks workers: the parent's main module (Python's
 #: default) and the third-party modules every worker loads (numba's array module imports
 #: scipy's BLAS when it loads a kernel). About 0.7 s of imports done once: a worker then
-#: loads the kernel in about 0.4 s instead of 1.2 s. Not this package: Python 3.11's
-#: forkserver imports with its own path, on which a checkout in the working directory comes
-#: before the installed package the caller runs; a worker imports the package after taking
-#: the caller's path. Nothing here starts a thread of Python's.
+#: loads the kernel in about 0.4 s instead of 1.2 s (0.03 s once :mod:`.preload` has set numba
+#: up). Nothing here starts a thread of Python's.
 PRELOAD = ("__main__", "numpy", "scipy.linalg", "numba", "numba.np.arraymath", "mujoco")
+#: One forkserver start at a time (each changes this process's environment for a moment).
+_FORKSERVER_START = threading.Lock()
 
 
 def mp_context() -> multiprocessing.context.BaseContext:
@@ -65,7 +65,8 @@ def mp_context() -> multiprocessing.context.BaseContext:
 
     Not fork: the caller may hold threads (an EGL renderer's, a Dask client's) that a forked
     child would inherit half-locked. The forkserver itself holds none: it imports
-    :data:`PRELOAD` once, and each worker forked from it starts with those loaded.
+    :data:`PRELOAD` once (and :mod:`.preload`, started by :func:`start_forkserver`),
+    and each worker forked from it starts with those loaded.
     """
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context(None)
@@ -77,13 +78,28 @@ def mp_context() -> multiprocessing.context.BaseContext:
 def start_forkserver() -> None:
     """Start the workers' forkserver now, if it is the start method and not running yet.
 
-    It imports :data:`PRELOAD` in the background while this process goes on (reading its
-    input, building a study's runs), so that the pool's workers are ready sooner.
+    It imports :data:`PRELOAD` and :mod:`.preload` in the background while this
+    process goes on (reading its input, building a study's runs), so that the pool's workers
+    are ready sooner. Python's forkserver (3.11 to 3.13) imports them on a path of its own, on
+    which the working directory comes first, not on the caller's: a checkout there would
+    shadow the installed package the caller runs. So it starts without the working directory
+    and with the folder of the caller's copy first on its path (``PYTHONSAFEPATH``,
+    ``PYTHONPATH``); once started, it restores the caller's environment for its workers.
     """
-    if mp_context().get_start_method() == "forkserver":
-        from multiprocessing import forkserver
+    if mp_context().get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
 
-        forkserver.ensure_running()
+    from . import preload  # here, not at the top: the forkserver imports it first
+
+    with _FORKSERVER_START, preload.environment():
+        # This package only in a start of ours: a forkserver started otherwise (on a first
+        # Process.start) would import it on the path that puts the working directory first.
+        forkserver.set_forkserver_preload([*PRELOAD, preload.__name__])
+        try:
+            forkserver.ensure_running()
+        finally:
+            forkserver.set_forkserver_preload(list(PRELOAD))
 
 
 def stop_forkserver() -> None:
@@ -119,6 +135,9 @@ def _worker_main(conn, lifeline) -> None:
     """A worker's loop: receive ``(task_id, fn, args)``, send back ``(task_id, ok, value)``."""
     # Ctrl-C goes to the whole process group; the parent stops the workers itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .preload import restore_environment
+
+    restore_environment()  # where the forkserver did not (it failed to preload)
     # Not "fork" (the default here) nor "forkserver": for either numba takes a multiprocessing
     # lock, a semaphore the resource tracker reports as leaked when the parent terminates this
     # worker. A worker starts no process of its own.
@@ -205,6 +224,7 @@ class WorkerPool:
         self._closed = False
 
     def _spawn(self) -> _Worker:
+        start_forkserver()  # ours, if no forkserver runs yet (a no-op for another start method)
         conn, child = self._ctx.Pipe(duplex=True)
         lifeline_r, lifeline_w = self._ctx.Pipe(duplex=False)
         proc = self._ctx.Process(target=_worker_main, args=(child, lifeline_r), daemon=True,
