@@ -88,4 +88,5 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
+    """The package's names, the public ones not imported yet among them."""
     return sorted({*globals(), *__all__})

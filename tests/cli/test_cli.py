@@ -106,7 +106,7 @@ def test_a_command_parses_as_in_the_full_parser_and_the_help_lists_every_command
 
 
 def test_the_commands_that_start_their_workers_early_are_those_on_a_process_pool():
-    from vif_mujoco.cli import POOL_COMMANDS, build_parser, start_workers_early
+    from vif_mujoco.cli import POOL_COMMANDS, build_parser, starts_workers_early
 
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     on_a_pool = {name for name, sp in sub.choices.items()
@@ -115,18 +115,28 @@ def test_the_commands_that_start_their_workers_early_are_those_on_a_process_pool
     # Where the options may choose another pool (or none), the parsed arguments decide.
     for argv in (["simulate"], ["sweep", "--workers", "1"], ["sweep", "--executor=dask"],
                  ["report", "--help"]):
-        assert not start_workers_early(argv)
+        assert not starts_workers_early(argv)
+    from vif_mujoco.runs.parallel import default_workers
+
+    assert starts_workers_early(["report", "--out", "r"]) == (default_workers() > 1)
 
 
-def test_the_command_line_reaches_its_early_start_before_numpy_and_mujoco():
-    # start_workers_early is only early if importing the command line (and the package root)
-    # is cheap: the public names are imported on first use.
-    code = ("import sys\nimport vif_mujoco.cli\n"
-            "print(sorted(m for m in ('numpy', 'mujoco', 'numba') if m in sys.modules))\n"
-            "from vif_mujoco import Params\nprint(Params.__module__)")
+def test_the_command_line_starts_its_forkserver_before_numpy_and_mujoco():
+    # The early start is early only if the command line (and the package root, whose public
+    # names are imported on first use) gets there without the heavy imports.
+    from vif_mujoco.runs.parallel import default_workers
+
+    if default_workers() <= 1:
+        pytest.skip("one core: no pool, no early start")
+    code = ("import sys\nimport vif_mujoco.runs.parallel as P\nseen = []\n"
+            "P.start_forkserver = lambda: seen.append(sorted(\n"
+            "    m for m in ('numpy', 'mujoco', 'numba') if m in sys.modules))\n"
+            "from vif_mujoco.cli import main\n"
+            "status = main(['sweep', '--param', 'springs.nope=1:2:2', '--out', 'x'])\n"
+            "from vif_mujoco import Params\nprint(status, seen[0], Params.__module__)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
-    assert out == ["[]", "vif_mujoco.model.params"]
+    assert out == ["2", "[]", "vif_mujoco.model.params"]  # the first start: the early one
 
 
 def test_a_command_does_not_import_the_studies_of_the_others():

@@ -100,6 +100,19 @@ def _workers(sid: int) -> list[int]:
     return [p for p, (ppid, _) in procs.items() if ppid in servers]
 
 
+def _forkservers(sid: int) -> list[int]:
+    """The live forkservers of session ``sid``."""
+    return [p for p, (_, cmd) in _session(sid).items() if "forkserver" in cmd]
+
+
+def _wait_until_gone(sid: int) -> None:
+    """Wait until no process of session ``sid`` is left (at most :data:`STOP_WITHIN_S`)."""
+    deadline = time.monotonic() + STOP_WITHIN_S
+    while _session(sid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _session(sid), _session(sid)
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory) -> bytes:
     """sweep.csv of the grid run without any fault (in this process, one worker)."""
@@ -161,10 +174,7 @@ def test_sigterm_leaves_no_process_of_the_run_alive(tmp_path):
     _, err = proc.communicate(timeout=PATIENCE_S)
     assert proc.returncode == 143, err
     assert "SIGTERM" in err and "Traceback" not in err
-    deadline = time.monotonic() + STOP_WITHIN_S
-    while _session(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not _session(proc.pid), _session(proc.pid)
+    _wait_until_gone(proc.pid)
 
 
 def test_a_killed_worker_costs_only_its_runs_which_are_run_again(tmp_path, reference):
@@ -191,10 +201,29 @@ def test_bad_input_leaves_no_process_behind_though_the_forkserver_started_early(
         pytest.skip("one core: no pool, no early start")
     proc = _start(tmp_path, "sweep", *bad, "--out", "s")
     proc.wait(timeout=PATIENCE_S)
-    left = _session(proc.pid)  # at once: a forkserver left to itself is still importing
+    left = _forkservers(proc.pid)  # at once: a forkserver left to itself is still importing
     _, err = proc.communicate(timeout=PATIENCE_S)
     assert proc.returncode == 2 and "nope" in err, err
-    assert left == {}
+    assert left == []
+    _wait_until_gone(proc.pid)  # the resource tracker exits by itself, when it sees EOF
+
+
+def test_sigterm_before_the_pool_leaves_no_forkserver_importing(tmp_path):
+    # Stopped while the command still imports (the forkserver started early, no pool yet):
+    # the forkserver ends with the command, not after its own imports.
+    from vif_mujoco.runs.parallel import default_workers
+
+    if default_workers() <= 1:
+        pytest.skip("one core: no pool, no early start")
+    proc = _start(tmp_path, "sweep", *GRID, "--out", "s")
+    _wait_for_cpu(proc, 0.2)  # past the early start (0.02 s), before the pool (about 0.7 s)
+    os.kill(proc.pid, signal.SIGTERM)
+    proc.wait(timeout=PATIENCE_S)
+    left = _forkservers(proc.pid)
+    _, err = proc.communicate(timeout=PATIENCE_S)
+    assert proc.returncode == 143 and "SIGTERM" in err, err
+    assert left == []
+    _wait_until_gone(proc.pid)
 
 
 def test_ctrl_c_during_simulate_writes_nothing(tmp_path):

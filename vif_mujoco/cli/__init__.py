@@ -31,7 +31,7 @@ COMMANDS = ("simulate", "params", "fig9", "render", "view", "figures", "sweep", 
 
 #: Subcommands that run their study on this machine's process pool unless told otherwise
 #: (``--executor``, ``--workers``): where neither is given, :func:`main` starts the workers'
-#: forkserver before the command's own imports (:func:`start_workers_early`).
+#: forkserver before the command's own imports (:func:`starts_workers_early`).
 POOL_COMMANDS = ("sweep", "explore", "optimize", "family", "report")
 #: Options after which the pool, or whether there is one, is only known from the parsed
 #: arguments (:func:`vif_mujoco.cli.options.start_workers` decides then).
@@ -85,26 +85,19 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def start_workers_early(argv: list[str]) -> bool:
-    """Start the workers' forkserver now if ``argv`` runs a study on this machine's pool.
+def starts_workers_early(argv: list[str]) -> bool:
+    """Whether ``argv`` runs a study on this machine's pool for sure: start its forkserver now.
 
-    The forkserver's imports (about 1.2 s of one core) then overlap the command's own (numpy,
-    MuJoCo, the study: about 0.5 s), and the workers are ready that much sooner. Only for the
-    default pool (:data:`POOL_COMMANDS` given none of ``--executor``, ``--workers``, ``--help``,
-    on more than one core); in any other case the parsed arguments decide
-    (:func:`vif_mujoco.cli.options.start_workers`). A command that then stops on bad input, or
-    is interrupted, ends the forkserver with it.
-
-    Returns:
-        Whether it started.
+    Then :func:`main` starts the forkserver before the command's own imports: its imports
+    (about 1.2 s of one core) overlap the command's (numpy, MuJoCo, the study: about 0.5 s),
+    and the workers are ready that much sooner. Only for the default pool (:data:`POOL_COMMANDS`
+    given none of ``--executor``, ``--workers``, ``--help``, on more than one core); in any
+    other case the parsed arguments decide (:func:`vif_mujoco.cli.options.start_workers`).
     """
-    from ..runs.parallel import default_workers, start_forkserver
+    from ..runs.parallel import default_workers
 
-    if (_command(argv) not in POOL_COMMANDS or default_workers() <= 1
-            or any(a.split("=")[0] in _POOL_OPTIONS for a in argv)):
-        return False
-    start_forkserver()
-    return True
+    return (_command(argv) in POOL_COMMANDS and default_workers() > 1
+            and not any(a.split("=")[0] in _POOL_OPTIONS for a in argv))
 
 
 def _command(argv: list[str]) -> str | None:
@@ -194,21 +187,25 @@ def wrapped_interrupt(exc: BaseException) -> Interrupted | None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     from ..outputs import published_count
-    from ..runs.parallel import stop_forkserver
-    from .options import start_workers
+    from ..runs.parallel import start_forkserver, stop_forkserver
 
     since = published_count()
     argv = sys.argv[1:] if argv is None else list(argv)
-    early = False
+    # Decided first, so that a stop during the start still ends the forkserver. A command
+    # that stops on bad input, or is interrupted, ends it with itself.
+    early = starts_workers_early(argv)
     try:
         with stop_signals_raise():
-            early = start_workers_early(argv)
+            if early:
+                start_forkserver()  # before the command's imports (this module's are light)
             try:
                 args = build_parser(_command(argv)).parse_args(argv)
             except SystemExit:  # bad options (exit 2): the forkserver is not needed
                 if early:
                     stop_forkserver()
                 raise
+            from .options import start_workers
+
             start_workers(args)
             return int(args.func(args) or 0)
     except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C outside the main thread
