@@ -13,11 +13,15 @@ from vif_mujoco.backends.results import Result
 from vif_mujoco.model.governor import Governor
 from vif_mujoco.model.params import Params
 
-#: Growth allowed in the memory a run holds at its last sample, between a run and one with 10x
-#: its governor samples and the same recorded samples [bytes]: a few kB of noise. A per-sample
-#: load array, what this guards against, is 8 bytes a sample (15-290 kB here before it was
-#: removed).
-GROWTH_TOLERANCE_B = 6_000
+#: The runs compared: the same recorded samples, 10x the governor samples [s].
+SHORT_S, LONG_S = 0.5, 5.0
+#: Growth allowed in the memory a run holds at its last sample, from the short run to the long
+#: one, per governor sample the long one has more [bytes]: half of one float a sample. A
+#: per-sample load array, what this guards against, is 8 bytes a sample (15-290 kB here
+#: before it was removed) and fails by a factor 2; what libraries cache varies by up to 8 kB
+#: from run to run (one CI run: 5.5 against the usual 10-12.7 kB for a short ODE run), which
+#: the allowance (18 kB) passes.
+GROWTH_PER_SAMPLE_B = 4
 
 
 def _params(duration: float, profile: str = "step") -> Params:
@@ -71,8 +75,8 @@ def test_memory_does_not_grow_with_the_number_of_steps(backend, profile, monkeyp
                                         round(duration / p.sample_period) + 1)
                    for _ in range(3))
 
-    short, long = (0.2, 2.0) if backend == "ode" else (0.5, 5.0)
-    assert held(long) - held(short) < GROWTH_TOLERANCE_B
+    more = round((LONG_S - SHORT_S) / Params().sample_period)
+    assert held(LONG_S) - held(SHORT_S) < GROWTH_PER_SAMPLE_B * more
 
 
 def _result(t, w, r, **extra):

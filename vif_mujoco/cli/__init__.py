@@ -191,32 +191,25 @@ def main(argv: list[str] | None = None) -> int:
 
     since = published_count()
     argv = sys.argv[1:] if argv is None else list(argv)
-    # Decided first, so that a stop during the start still ends the forkserver. A command
-    # that stops on bad input, or is interrupted, ends it with itself.
+    # Decided before the start, so that a command stopped during it still ends the forkserver.
     early = starts_workers_early(argv)
+    done = False
     try:
         with stop_signals_raise():
             if early:
                 start_forkserver()  # before the command's imports (this module's are light)
-            try:
-                args = build_parser(_command(argv)).parse_args(argv)
-            except SystemExit:  # bad options (exit 2): the forkserver is not needed
-                if early:
-                    stop_forkserver()
-                raise
+            args = build_parser(_command(argv)).parse_args(argv)
             from .options import start_workers
 
             start_workers(args)
-            return int(args.func(args) or 0)
+            status = int(args.func(args) or 0)
+            done = True
+            return status
     except KeyboardInterrupt as exc:  # Interrupted, or a Ctrl-C outside the main thread
-        if early:  # stopped before its pool existed, say: leave no forkserver importing
-            stop_forkserver()
         stop = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
         print(_interrupted(stop, since), file=sys.stderr, flush=True)
         return stop.exit_status
     except ParamError as exc:
-        if early:  # bad input, found before any work: nothing of the study is left running
-            stop_forkserver()
         _error(str(exc))
         return 2
     except SimulationError as exc:
@@ -234,3 +227,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(_interrupted(stop, since), file=sys.stderr, flush=True)
         return stop.exit_status
+    finally:
+        # A command that did not finish (bad input, a stop, a failure) leaves no forkserver
+        # behind, one still at its imports included.
+        if early and not done:
+            stop_forkserver()
