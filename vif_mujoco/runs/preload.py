@@ -8,9 +8,10 @@ runs. So the forkserver starts without the working directory on its path and wit
 of the caller's copy first (``PYTHONSAFEPATH``, ``PYTHONPATH``), and told that copy
 (:data:`PRELOAD_ENV`).
 
-Importing this module acts there only (with :data:`PRELOAD_ENV` set; anywhere else it does
-nothing): it restores the caller's environment, checks that the package it imported is the
-caller's copy, then imports the modules a worker's tasks use and sets numba's compiler up
+Importing this module acts there only (with :data:`PRELOAD_ENV` set, and before
+:mod:`.parallel`; anywhere else it does nothing): it restores the caller's environment,
+checks that the package it imported is the caller's copy, then imports the modules a
+worker's tasks use and sets numba's compiler up
 (:func:`vif_mujoco.backends.kernel.ready_compiler`), starting no thread, so that every worker
 forked afterwards starts with them: about 0.3 s of each worker's start, done once. Where any
 of that fails, it forgets this package and raises ImportError, which the forkserver ignores:
