@@ -216,7 +216,12 @@ def test_sigterm_before_the_pool_leaves_no_forkserver_importing(tmp_path):
     if default_workers() <= 1:
         pytest.skip("one core: no pool, no early start")
     proc = _start(tmp_path, "sweep", *GRID, "--out", "s")
-    _wait_for_cpu(proc, 0.2)  # past the early start (0.02 s), before the pool (about 0.7 s)
+    # Past the early start, not a CPU time: without bytecode caches (a fresh venv under
+    # PYTHONDONTWRITEBYTECODE) Python's own start can take longer than the command's imports.
+    deadline = time.monotonic() + PATIENCE_S
+    while not _forkservers(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert _forkservers(proc.pid), "no forkserver started early"
     os.kill(proc.pid, signal.SIGTERM)
     proc.wait(timeout=PATIENCE_S)
     left = _forkservers(proc.pid)
