@@ -134,8 +134,7 @@ def test_the_command_line_starts_its_forkserver_before_numpy_and_mujoco():
             "from vif_mujoco.cli import main\n"
             "status = main(['sweep', '--param', 'springs.nope=1:2:2', '--out', 'x'])\n"
             "from vif_mujoco import Params\nprint(status, seen[0], Params.__module__)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.split()
+    out = _printed_by(code).split()
     assert out == ["2", "[]", "vif_mujoco.model.params"]  # the first start: the early one
 
 
@@ -147,9 +146,13 @@ def test_a_command_does_not_import_the_studies_of_the_others():
             "'--out', 'x'])\n"
             "print(sorted(m for m in ('matplotlib', 'scipy', 'pymoo', "
             "'vif_mujoco.studies.optimize.study') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
-    assert out == "[]"
+    assert _printed_by(code).strip() == "[]"
+
+
+def _printed_by(code: str) -> str:
+    """What ``code`` prints, run in a fresh interpreter (its imports are its own)."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True).stdout
 
 
 def test_config_and_set_are_judged_together(tmp_path):

@@ -217,12 +217,14 @@ def test_workers_start_with_the_package_loaded_and_the_callers_environment():
     assert end.status == "done", end.value
     loaded, environment = end.value
     assert loaded == {"vif_mujoco.runs.runner": True, "vif_mujoco.backends.compiled": True}
-    keys = _STARTED_WITH
-    assert environment == {k: os.environ.get(k) for k in keys}
+    assert environment == {k: os.environ.get(k) for k in _started_with()}
 
 
-#: What the forkserver is started with (and restores for its workers).
-_STARTED_WITH = ("PYTHONPATH", "PYTHONSAFEPATH", "VIF_MUJOCO_FORKSERVER")
+def _started_with() -> tuple[str, ...]:
+    """What the forkserver is started with (and restores for its workers)."""
+    from vif_mujoco.runs import preload
+
+    return (*preload.PATH_VARIABLES, preload.PRELOAD_ENV)
 
 
 def _loaded_and_environment():
@@ -230,7 +232,7 @@ def _loaded_and_environment():
     import os
 
     names = ("vif_mujoco.runs.runner", "vif_mujoco.backends.compiled")
-    return {n: n in sys.modules for n in names}, {k: os.environ.get(k) for k in _STARTED_WITH}
+    return {n: n in sys.modules for n in names}, {k: os.environ.get(k) for k in _started_with()}
 
 
 def test_meanwhile_gives_the_value_or_raises_the_error_in_the_caller():

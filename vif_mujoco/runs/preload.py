@@ -55,11 +55,7 @@ def environment():
     try:
         yield
     finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        _set_environment(saved)
 
 
 def restore_environment() -> dict | None:
@@ -74,12 +70,17 @@ def restore_environment() -> dict | None:
     if told is None:
         return None
     told = json.loads(told)
-    for k, v in told["environment"].items():
+    _set_environment(told["environment"])
+    return told
+
+
+def _set_environment(values: dict[str, str | None]) -> None:
+    """Set each variable of ``values``, or unset it where its value is None."""
+    for k, v in values.items():
         if v is None:
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
-    return told
 
 
 def prepare(package: str) -> None:
